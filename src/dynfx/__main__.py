@@ -1,0 +1,5 @@
+import sys
+
+from dynfx.cli import main
+
+sys.exit(main())

@@ -53,7 +53,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         if module is None:
             sub.add_parser(name, help="(not built yet)")
             continue
-        p = sub.add_parser(name, help=getattr(module, "HELP", None), description=getattr(module, "HELP", None))
+        p = sub.add_parser(
+            name, help=getattr(module, "HELP", None), description=getattr(module, "HELP", None)
+        )
         module.add_arguments(p)
         p.set_defaults(_module=module)
     return parser

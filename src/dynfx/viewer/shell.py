@@ -234,7 +234,7 @@ class ViewerApp:
         self._message_until = 0.0
         self._show_stats = False
         self._draw_start = 0.0
-        self._draw_end = 0.0
+        self._frame_wall_start = time.perf_counter()
         self._hud_text = ""
         self._overlay_text = ""
         self._last_wall = time.perf_counter()

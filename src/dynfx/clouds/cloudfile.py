@@ -1,0 +1,351 @@
+"""The cloud file: every parameter a Cloud Modeler user may change, versioned and validated.
+
+A JSON document (human-readable, hand-editable)::
+
+    {"format": "dynfx-cloud", "version": 1,
+     "puffs": {"count": 100, "scale": 10.0, "form": "sprite"},
+     "distribution": {"kind": "uniform", "rows": 4, "depth": 3},
+     "material": {"ambient": [0.8, 0.8, 0.8], "diffuse": [1, 1, 1], "alpha": 0.6, "texture_only": false},
+     "light": {"sun_ambient": [...], "sun_color": [...], "quadrant": 3, "model_ambient": [...],
+               "two_sided": true},
+     "atmosphere": {"fog_visibility": 4000, ..., "stratus": {"shown": false, "bottom": 700, ...}}}
+
+:func:`load` refuses a file it cannot trust with a :class:`~dynfx.errors.UserError` naming the file,
+the field (``material.ambient[1]``) and the allowed range; a missing field takes its default, an
+unknown field or a newer version is refused. :func:`save` writes atomically (temporary file in the
+same folder, fsync, rename), so FILE is never left half-written.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from dynfx.clouds.atmosphere import Atmosphere, StratusLayer
+from dynfx.clouds.distributions import (
+    DEPTH_MINIMUM_PUFFS,
+    ROWS_RANGE,
+    DepthRefused,
+    Distribution,
+    arrange,
+    check_depth,
+    puff_spacing,
+)
+from dynfx.clouds.puff import Light, Material
+from dynfx.errors import UserError
+
+FORMAT = "dynfx-cloud"
+VERSION = 1
+FORMS = ("sprite", "classic")
+MAX_PUFFS = 100_000
+MAX_SCALE = 10_000.0
+
+
+@dataclass(frozen=True)
+class CloudDesign:
+    """A designed cloud: puff count and size, distribution, material, light and atmosphere."""
+
+    puff_count: int = 1
+    scale: float = 10.0  # puff radius, metres (the thesis's scale factor)
+    form: str = "sprite"
+    distribution: Distribution = Distribution.ROW
+    rows: int = 1
+    depth: int = 1
+    material: Material = field(default_factory=Material)
+    light: Light = field(default_factory=Light)
+    atmosphere: Atmosphere = field(default_factory=Atmosphere)
+
+    def grid(self) -> npt.NDArray[np.float64]:
+        """Puff positions in spacing units, build order (see :mod:`dynfx.clouds.distributions`)."""
+        return arrange(self.distribution, self.puff_count, self.rows, self.depth)
+
+    def puffs(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Puff centres (n, 3) metres relative to the cloud's centre, and sizes (n,) (radius, metres).
+
+        The centre is the middle of the puffs' extent in X, Y and Z, except for the symmetrical normal
+        distribution, whose centre is on its own X axis (rows alternate about it).
+        """
+        grid = self.grid()
+        centres = grid * puff_spacing(self.scale)
+        mid = (centres.min(axis=0) + centres.max(axis=0)) / 2.0
+        if self.distribution is Distribution.SYMMETRICAL_NORMAL:
+            mid[2] = 0.0
+        centres = centres - mid
+        return centres, np.full(self.puff_count, float(self.scale))
+
+    def with_count(self, n: int) -> CloudDesign:
+        """``n`` puffs in a horizontal row (the modeler's behaviour when the count changes)."""
+        return replace(self, puff_count=n, distribution=Distribution.ROW, rows=1, depth=1)
+
+    def with_distribution(self, kind: Distribution, depth: int, rows: int = 1) -> CloudDesign:
+        """Raises :class:`~dynfx.clouds.distributions.DepthRefused` when the limits refuse ``depth``."""
+        check_depth(depth, self.puff_count)
+        return replace(self, distribution=kind, depth=depth, rows=rows)
+
+
+# ---------------------------------------------------------------------------------- writing
+def to_dict(design: CloudDesign) -> dict[str, Any]:
+    atm = asdict(design.atmosphere)
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "puffs": {"count": design.puff_count, "scale": design.scale, "form": design.form},
+        "distribution": {
+            "kind": design.distribution.value,
+            "rows": design.rows,
+            "depth": design.depth,
+        },
+        "material": _lists(asdict(design.material)),
+        "light": _lists(asdict(design.light)),
+        "atmosphere": {
+            **_lists({k: v for k, v in atm.items() if k != "stratus"}),
+            "stratus": _lists(atm["stratus"]),
+        },
+    }
+
+
+def _lists(d: dict[str, Any]) -> dict[str, Any]:
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+
+def dumps(design: CloudDesign) -> str:
+    return json.dumps(to_dict(design), indent=2) + "\n"
+
+
+def save(design: CloudDesign, path: str | os.PathLike[str]) -> Path:
+    """Write ``design`` to ``path`` atomically; an existing file is replaced only by a whole one."""
+    path = Path(path)
+    text = dumps(design)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UserError(f"{path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+# ---------------------------------------------------------------------------------- reading
+class _Reader:
+    """Validates one section of the document; every complaint names file and field."""
+
+    def __init__(self, path: str, section: str, data: Any) -> None:
+        self.path, self.section = path, section
+        if not isinstance(data, dict):
+            self.fail(section, f"expected an object, got {type(data).__name__}")
+        self.data: dict[str, Any] = data
+        self.used: set[str] = set()
+
+    def fail(self, name: str, what: str) -> None:
+        raise UserError(f"{self.path}: {name}: {what}")
+
+    def _name(self, key: str) -> str:
+        return f"{self.section}.{key}" if self.section else key
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def number(self, key: str, default: float, lo: float, hi: float) -> float:
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        return self._num(self._name(key), self.data[key], lo, hi)
+
+    def _num(self, name: str, v: Any, lo: float, hi: float) -> float:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            self.fail(name, f"expected a number {lo:g}..{hi:g}, got {json.dumps(v)}")
+        if not lo <= v <= hi:
+            self.fail(name, f"expected a number {lo:g}..{hi:g}, got {v:g}")
+        return float(v)
+
+    def integer(self, key: str, default: int, lo: int, hi: int) -> int:
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        v = self.data[key]
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            self.fail(self._name(key), f"expected a whole number {lo}..{hi}, got {json.dumps(v)}")
+        return int(v)
+
+    def boolean(self, key: str, default: bool) -> bool:
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        v = self.data[key]
+        if not isinstance(v, bool):
+            self.fail(self._name(key), f"expected true or false, got {json.dumps(v)}")
+        return bool(v)
+
+    def choice(self, key: str, default: str, allowed: tuple[str, ...]) -> str:
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        v = self.data[key]
+        if v not in allowed:
+            self.fail(self._name(key), f"expected one of {', '.join(allowed)}, got {json.dumps(v)}")
+        return str(v)
+
+    def rgb(self, key: str, default: tuple[float, float, float]) -> tuple[float, float, float]:
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        v = self.data[key]
+        if not isinstance(v, list) or len(v) != 3:
+            self.fail(
+                self._name(key), f"expected 3 numbers 0..1 (red, green, blue), got {json.dumps(v)}"
+            )
+        r, g, b = (self._num(f"{self._name(key)}[{i}]", c, 0.0, 1.0) for i, c in enumerate(v))
+        return (r, g, b)
+
+    def section_of(self, key: str) -> _Reader:
+        self.used.add(key)
+        return _Reader(self.path, self._name(key), self.data.get(key, {}))
+
+    def done(self) -> None:
+        extra = sorted(set(self.data) - self.used)
+        if extra:
+            self.fail(self._name(extra[0]), "unknown field (check its spelling)")
+
+
+def _defaults(cls: type) -> dict[str, Any]:
+    return {f.name: f.default for f in fields(cls)}
+
+
+def from_dict(doc: Any, path: str = "<cloud>") -> CloudDesign:
+    top = _Reader(path, "", doc)
+    if not top.has("format"):
+        top.fail("format", f'missing: expected "{FORMAT}" (is this a cloud file?)')
+    top.choice("format", FORMAT, (FORMAT,))
+    if not top.has("version"):
+        top.fail("version", f"missing: expected {VERSION}")
+    version = top.data["version"]
+    if isinstance(version, int) and not isinstance(version, bool) and version > VERSION:
+        top.fail(
+            "version",
+            f"version {version} is newer than this dynfx reads (1..{VERSION}); upgrade dynfx",
+        )
+    top.integer("version", VERSION, 1, VERSION)
+
+    p = top.section_of("puffs")
+    count = p.integer("count", 1, 1, MAX_PUFFS)
+    scale = p.number("scale", 10.0, 0.01, MAX_SCALE)
+    form = p.choice("form", "sprite", FORMS)
+    p.done()
+
+    d = top.section_of("distribution")
+    kind = Distribution(d.choice("kind", "row", tuple(k.value for k in Distribution)))
+    rows = d.integer("rows", 1, *ROWS_RANGE)
+    depth = d.integer("depth", 1, 1, 10)
+    if depth not in DEPTH_MINIMUM_PUFFS:
+        d.fail("distribution.depth", f"expected one of 1, 3, 5, 10, got {depth}")
+    try:
+        check_depth(depth, count)
+    except DepthRefused as exc:
+        d.fail("distribution.depth", str(exc))
+    d.done()
+
+    m = top.section_of("material")
+    md = _defaults(Material)
+    material = Material(
+        ambient=m.rgb("ambient", md["ambient"]),
+        diffuse=m.rgb("diffuse", md["diffuse"]),
+        alpha=m.number("alpha", md["alpha"], 0.0, 1.0),
+        texture_only=m.boolean("texture_only", md["texture_only"]),
+    )
+    m.done()
+
+    lr = top.section_of("light")
+    ld = _defaults(Light)
+    light = Light(
+        sun_ambient=lr.rgb("sun_ambient", ld["sun_ambient"]),
+        sun_color=lr.rgb("sun_color", ld["sun_color"]),
+        quadrant=lr.integer("quadrant", ld["quadrant"], 1, 4),
+        model_ambient=lr.rgb("model_ambient", ld["model_ambient"]),
+        two_sided=lr.boolean("two_sided", ld["two_sided"]),
+    )
+    lr.done()
+
+    a = top.section_of("atmosphere")
+    ad = _defaults(Atmosphere)
+    s = a.section_of("stratus")
+    sd = _defaults(StratusLayer)
+    bottom = s.number("bottom", sd["bottom"], 0.0, 20000.0)
+    top_h = s.number("top", sd["top"], 0.0, 20000.0)
+    if top_h <= bottom:
+        s.fail("atmosphere.stratus.top", f"expected more than bottom ({bottom:g} m), got {top_h:g}")
+    stratus = StratusLayer(
+        shown=s.boolean("shown", sd["shown"]),
+        bottom=bottom,
+        top=top_h,
+        top_color=s.rgb("top_color", sd["top_color"]),
+        bottom_color=s.rgb("bottom_color", sd["bottom_color"]),
+        zone_below=s.number("zone_below", sd["zone_below"], 0.0, min(5000.0, bottom)),
+        zone_above=s.number("zone_above", sd["zone_above"], 0.0, 5000.0),
+        visibility=s.number("visibility", sd["visibility"], 0.1, 100000.0),
+    )
+    s.done()
+    atmosphere = Atmosphere(
+        fog_visibility=a.number("fog_visibility", ad["fog_visibility"], 1.0, 1e6),
+        fog_top=a.number("fog_top", ad["fog_top"], 0.0, 20000.0),
+        general_visibility=a.number("general_visibility", ad["general_visibility"], 1.0, 1e6),
+        clear_visibility=a.number("clear_visibility", ad["clear_visibility"], 1.0, 1e6),
+        haze_color=a.rgb("haze_color", ad["haze_color"]),
+        sky_color=a.rgb("sky_color", ad["sky_color"]),
+        ground_color=a.rgb("ground_color", ad["ground_color"]),
+        stratus=stratus,
+    )
+    a.done()
+    top.done()
+    return CloudDesign(
+        puff_count=count,
+        scale=scale,
+        form=form,
+        distribution=kind,
+        rows=rows,
+        depth=depth,
+        material=material,
+        light=light,
+        atmosphere=atmosphere,
+    )
+
+
+def loads(text: str, path: str = "<cloud>") -> CloudDesign:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise UserError(
+            f"{path}: not a cloud file (JSON error at line {exc.lineno} column {exc.colno}: {exc.msg};"
+            " truncated or hand-edited?)"
+        ) from None
+    return from_dict(doc, path)
+
+
+def load(path: str | os.PathLike[str]) -> CloudDesign:
+    """Read and validate a cloud file; a bad file raises :class:`UserError` naming field and range."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise UserError(f"{p}: no such cloud file") from None
+    except OSError as exc:
+        raise UserError(f"{p}: cannot read cloud file ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{p}: not a cloud file (not UTF-8 text at byte {exc.start})") from None
+    return loads(text, str(p))

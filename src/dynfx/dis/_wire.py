@@ -1,0 +1,41 @@
+"""The internal contract between a PDU module and the registry."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+
+class Malformed(Exception):
+    """Raised inside a body decoder; the registry turns it into a DecodeError (never escapes)."""
+
+    def __init__(self, kind: str, reason: str, offset: int = 0) -> None:
+        super().__init__(reason)
+        self.kind = kind
+        self.reason = reason
+        self.offset = offset  # bytes from the start of the PDU
+
+
+@dataclass(frozen=True, slots=True)
+class Codec:
+    """How one PDU type is read and written.
+
+    ``decode(buf, start, length)`` reads the PDU whose header begins at ``start`` and whose length
+    field says ``length`` (already checked against the buffer); ``encode(pdu)`` returns the body
+    (everything after the header).
+    """
+
+    pdu_type: int
+    family: int
+    name: str
+    cls: type
+    decode: Callable[[bytes, int, int], Any]
+    encode: Callable[[Any], bytes]
+
+
+def expect_length(name: str, length: int, expected: int) -> None:
+    if length != expected:
+        raise Malformed(
+            "length", f"{name}: length field says {length} bytes, the layout needs {expected}", 8
+        )

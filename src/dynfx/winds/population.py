@@ -199,20 +199,21 @@ def speed(state: CloudState) -> FloatArray:
 # --- puffs -------------------------------------------------------------------------------------
 
 
-def default_cloud(size: float) -> FloatArray:
-    """The default 5-puff cloud (thesis Figure 13) for puffs of diameter ``size``: ``(5, 3)``.
+def default_cloud(radius: float) -> FloatArray:
+    """The default 5-puff cloud (thesis Figure 13) for puffs of ``radius``: offsets ``(5, 3)``.
 
-    A flat cloud, as the thesis says ("almost no depth"): three puffs in a row along X with two
-    above them, overlapping by half a puff. Offsets are from the middle puff (index 2).
+    A flat cloud, as the thesis says ("almost no depth"): three puffs in a row along X, one radius
+    apart so that neighbours overlap by half, with two puffs above them in the gaps. Offsets are
+    from the middle puff (index 2).
     """
-    s = float(size)
+    r = float(radius)
     return np.array(
         [
-            [-s, 0.0, 0.0],
-            [-0.5 * s, 0.0, 0.6 * s],
+            [-r, 0.0, 0.0],
+            [-0.5 * r, 0.0, 0.8 * r],
             [0.0, 0.0, 0.0],
-            [0.5 * s, 0.0, 0.6 * s],
-            [s, 0.0, 0.0],
+            [0.5 * r, 0.0, 0.8 * r],
+            [r, 0.0, 0.0],
         ]
     )
 
@@ -224,7 +225,7 @@ class CloudLayout:
     offsets : (p, 3) float64
         Puff centres relative to the middle puff.
     sizes : (p,) float64
-        Puff sizes (diameter, metres).
+        Puff sizes (radius, metres, as :meth:`dynfx.clouds.cloudfile.CloudDesign.puffs` gives them).
     clouds : int
         Number of clouds.
     default_used : bool
@@ -253,7 +254,7 @@ def middle_index(count: int) -> int:
 def layout_for(centers: FloatArray, sizes: FloatArray) -> CloudLayout:
     """The thesis's 50-puff rule applied to a designed cloud (``centers (p, 3)``, ``sizes (p,)``).
 
-    More than 50 puffs: 200 clouds of the default 5-puff cloud, its puffs the file's mean size (the
+    More than 50 puffs: 200 clouds of the default 5-puff cloud, its puffs the file's mean radius (the
     file's other parameters, material and light, stay with the caller). Otherwise: 50 clouds of the
     file's own puffs, offset from its middle puff.
     """

@@ -1,0 +1,339 @@
+"""The physical explosion motion (the default): the same fragments on every host.
+
+What the thesis's conclusion asked for, with every constant in :class:`PhysicalParams`:
+
+- **Blast impulse** falls off with distance by Hopkinson-Cranz scaling: the specific impulse (Pa s) at
+  range ``R`` from a charge of ``W`` kg TNT is ``i = C * W^(2/3) / R`` (the far-field form of the
+  Kingery-Bulmash curves, scaled impulse ``i / W^(1/3)`` inversely proportional to scaled distance
+  ``Z = R / W^(1/3)``), with ``R`` taken no smaller than ``Z_min * W^(1/3)`` near the charge;
+  a polygon facing the blast takes all of it, one edge-on a floor fraction.
+- **Bonding**: a polygon breaks free only when its impulse exceeds ``bond_impulse`` (Pa s); what
+  is left over sets it moving: ``dv = (i - bond) / sigma``, ``sigma`` the areal density (kg/m^2:
+  thickness times density), so fragment mass is area times ``sigma``.
+- **Flight**: gravity and quadratic air drag, ``a = g - (rho Cd / (2 sigma)) |v| v`` (a tumbling
+  plate's mean drag), semi-implicit (Cromer) Euler at a fixed internal step; tumbling at a constant
+  spin drawn at detonation.
+- **Ground**: fragments bounce (restitution, friction), and below ``rest_speed`` lie down flat on
+  the ground and stay; after ``lifetime`` seconds every fragment is at rest and the debris can be
+  handed over as a destructible entity (rubble).
+
+Determinism: the step is fixed (``step_hz``), so any frame rate sees the same states at the same
+simulation time; random choices come from SplitMix64 seeded from the detonation's DIS event ID; the
+per-step arithmetic is element-wise IEEE-754 (+, -, *, /, sqrt) -- angles use ``math`` on scalars
+or Taylor series (see :mod:`dynfx.explosions.pose`) -- so every host gets the same bits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dynfx.explosions.form import ExplodableForm, corner_mean
+from dynfx.explosions.pose import (
+    align,
+    dot3,
+    identity,
+    normalise3,
+    perpendicular,
+    qmul,
+    qnormalise,
+    rotate,
+    small_rotation,
+)
+
+F64 = NDArray[np.float64]
+B = NDArray[np.bool_]
+
+_MASK64 = (1 << 64) - 1
+
+
+@dataclass(frozen=True)
+class EventId:
+    """A DIS event identifier: (site, application, event number)."""
+
+    site: int
+    application: int
+    event_number: int
+
+    def seed(self) -> int:
+        """A 64-bit seed: the three 16-bit fields packed and mixed (SplitMix64)."""
+        packed = (
+            ((self.site & 0xFFFF) << 32)
+            | ((self.application & 0xFFFF) << 16)
+            | (self.event_number & 0xFFFF)
+        )
+        return _splitmix_scalar(packed)
+
+
+def _splitmix_scalar(x: int) -> int:
+    z = (x + 0x9E3779B97F4A7C15) & _MASK64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return z ^ (z >> 31)
+
+
+def uniforms(seed: int, n: int, k: int) -> F64:
+    """(n, k) uniform numbers in [0, 1): SplitMix64 of ``seed`` and each (row, column) counter.
+
+    The same seed gives the same numbers on every machine and numpy version (no library RNG).
+    """
+    counter = np.arange(n * k, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        z = counter * np.uint64(0x9E3779B97F4A7C15) + np.uint64(seed & _MASK64)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        z = z ^ (z >> np.uint64(31))
+    return ((z >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)).reshape(n, k)
+
+
+@dataclass(frozen=True)
+class PhysicalParams:
+    """Constants of the physical motion model (SI units)."""
+
+    step_hz: int = 240  # fixed internal step
+    charge_kg: float = 5.0  # W, TNT equivalent
+    impulse_coefficient: float = 250.0  # C in i = C W^(2/3) / R, Pa s m / kg^(2/3)
+    min_scaled_distance: float = 0.5  # Z_min, m / kg^(1/3)
+    incidence_floor: float = 0.3  # share of the impulse an edge-on polygon takes
+    areal_density: float = 20.0  # sigma, kg/m^2 (about 2.5 mm of steel)
+    bond_impulse: float = 30.0  # Pa s a polygon must take to break free
+    direction_jitter: float = 0.35  # random share added to the radial direction
+    spin_coefficient: float = 0.5  # spin ~ coefficient * dv / fragment radius
+    max_spin: float = 40.0  # rad/s (keeps the per-step rotation small)
+    air_density: float = 1.225  # kg/m^3
+    drag_coefficient: float = 1.0  # tumbling plate, projected area included
+    gravity: float = 9.80665  # m/s^2
+    restitution: float = 0.3  # vertical speed kept on a bounce
+    ground_friction: float = 0.5  # horizontal speed lost on each ground contact
+    rest_speed: float = 0.6  # m/s: slower than this on the ground, a fragment lies down
+    rest_height: float = 0.01  # m a resting fragment lies above the ground (no z-fighting)
+    lifetime: float = 20.0  # s after which every fragment is rubble
+
+    def __post_init__(self) -> None:
+        if self.step_hz < 1:
+            raise ValueError(f"step_hz must be at least 1, got {self.step_hz}")
+        if self.charge_kg <= 0 or self.areal_density <= 0:
+            raise ValueError("charge_kg and areal_density must be positive")
+
+
+@dataclass(frozen=True)
+class FragmentState:
+    """One explosion's fragments in physical mode (structure of arrays, never changed in place).
+
+    Attributes
+    ----------
+    start_step : global step index of the detonation (``ceil(t0 * step_hz)``)
+    step : steps taken since the detonation
+    step_hz : the internal step rate the state was made with
+    ground_z : height of the ground plane
+    centres, velocities, spins : (n, 3); spins in rad/s
+    orientations : (n, 4) unit quaternions from the rest pose
+    normals : (n, 3) rest normals
+    free : (n,) polygons that broke free
+    resting : (n,) polygons that no longer move (never-freed polygons rest from the start)
+    """
+
+    start_step: int
+    step: int
+    step_hz: int
+    ground_z: float
+    centres: F64
+    velocities: F64
+    spins: F64
+    orientations: F64
+    normals: F64
+    free: B
+    resting: B
+
+    @property
+    def time(self) -> float:
+        """Seconds since the detonation."""
+        return self.step / self.step_hz
+
+    @property
+    def settled(self) -> bool:
+        """Every fragment is at rest."""
+        return bool(self.resting.all())
+
+    @property
+    def num_moving(self) -> int:
+        return int((~self.resting).sum())
+
+
+def step_index(t: float, step_hz: int) -> int:
+    """The last whole internal step at or before simulation time ``t`` (tolerant of the rounding
+    that summing frame times leaves)."""
+    return math.floor(t * step_hz + 1e-6)
+
+
+def detonate(
+    form: ExplodableForm,
+    impact: F64 | tuple[float, float, float],
+    event: EventId,
+    params: PhysicalParams | None = None,
+    ground_z: float | None = None,
+    time: float = 0.0,
+) -> FragmentState:
+    """The fragments' state at the detonation at simulation time ``time``.
+
+    ``ground_z`` defaults to the model's lowest point (a model standing on the ground).
+    """
+    p = params or PhysicalParams()
+    impact = np.asarray(impact, dtype=np.float64).reshape(1, 3)
+    centres = form.centroids()
+    normals = form.normals()
+    n = len(centres)
+    if ground_z is None:
+        ground_z = float(form.bounds()[0][2]) if n else 0.0
+    offset = centres - impact
+    r = np.sqrt(dot3(offset, offset))
+    w13 = p.charge_kg ** (1.0 / 3.0)  # scalars: the same on every host
+    r_eff = np.maximum(r, p.min_scaled_distance * w13)
+    radial = normalise3(offset, fallback=normals)
+    incidence = np.abs(dot3(radial, normals))
+    impulse = p.impulse_coefficient * (w13 * w13) / r_eff
+    impulse = impulse * (p.incidence_floor + (1.0 - p.incidence_floor) * incidence)
+    free = impulse > p.bond_impulse
+    speed = np.where(free, (impulse - p.bond_impulse) / p.areal_density, 0.0)
+
+    u = uniforms(event.seed(), n, 7)
+    jitter = (2.0 * u[:, 0:3] - 1.0) * p.direction_jitter
+    direction = normalise3(radial + jitter, fallback=radial)
+    velocities = direction * speed[:, None]
+
+    radius = _radii(form)
+    axis = normalise3(2.0 * u[:, 3:6] - 1.0, fallback=perpendicular(normals))
+    spin = np.minimum(p.spin_coefficient * speed / radius * (0.5 + u[:, 6]), p.max_spin)
+    spins = axis * spin[:, None]
+    start = math.ceil(time * p.step_hz - 1e-6)
+    return FragmentState(
+        start_step=start,
+        step=0,
+        step_hz=p.step_hz,
+        ground_z=float(ground_z),
+        centres=centres,
+        velocities=velocities,
+        spins=spins,
+        orientations=identity(n),
+        normals=normals,
+        free=free,
+        resting=~free,
+    )
+
+
+def _radii(form: ExplodableForm) -> F64:
+    parts = []
+    for s in form.sets:
+        local = s.positions - corner_mean(s.positions)[:, None, :]
+        d2 = (
+            local[..., 0] * local[..., 0]
+            + local[..., 1] * local[..., 1]
+            + local[..., 2] * local[..., 2]
+        )
+        parts.append(np.sqrt(d2.max(axis=1)))
+    r = np.concatenate(parts) if parts else np.zeros(0)
+    return np.maximum(r, 1e-3)
+
+
+def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
+    """Advance by one internal step ``1 / step_hz`` (pure: returns a new state)."""
+    p = params
+    h = 1.0 / p.step_hz
+    moving = ~state.resting
+    if not moving.any():
+        return replace(state, step=state.step + 1)
+    v = state.velocities
+    speed = np.sqrt(dot3(v, v))
+    drag = p.air_density * p.drag_coefficient / (2.0 * p.areal_density)
+    accel = -drag * speed[:, None] * v
+    accel[:, 2] -= p.gravity
+    v = v + accel * h
+    x = state.centres + v * h
+    q = qmul(small_rotation(state.spins * (0.5 * h)), state.orientations)
+    spins = state.spins
+
+    ground = moving & (x[:, 2] < state.ground_z)
+    stop = np.zeros_like(ground)
+    if ground.any():
+        x[ground, 2] = state.ground_z
+        vz = v[ground, 2]
+        v[ground, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
+        v[ground, 0:2] *= 1.0 - p.ground_friction
+        spins = spins.copy()
+        spins[ground] *= 0.5
+        vg = v[ground]
+        stop[ground] = np.sqrt(dot3(vg, vg)) < p.rest_speed
+    if state.step + 1 >= p.lifetime * p.step_hz:  # the end of the explosion: all is rubble
+        stop = moving.copy()
+    resting = state.resting
+    if stop.any():
+        resting = resting | stop
+        q[stop] = _lie_flat(q[stop], state.normals[stop])
+        x[stop, 2] = state.ground_z + p.rest_height
+        v[stop] = 0.0
+        spins = spins.copy()
+        spins[stop] = 0.0
+    # fragments at rest keep everything they had
+    keep = ~moving
+    x[keep] = state.centres[keep]
+    v[keep] = state.velocities[keep]
+    q[keep] = state.orientations[keep]
+    return replace(
+        state,
+        step=state.step + 1,
+        centres=x,
+        velocities=v,
+        spins=spins,
+        orientations=qnormalise(q),
+        resting=resting,
+    )
+
+
+def _lie_flat(q: F64, rest_normals: F64) -> F64:
+    """Turn each fragment the shortest way so its face lies on the ground (normal to +z or -z)."""
+    n = rotate(q, rest_normals)
+    target = np.zeros_like(n)
+    target[:, 2] = np.where(n[:, 2] < 0.0, -1.0, 1.0)
+    return qmul(align(n, target), q)
+
+
+def advance_to(params: PhysicalParams, state: FragmentState, t: float) -> FragmentState:
+    """Take every internal step due by simulation time ``t`` (none when ``t`` is not later)."""
+    target = step_index(t, params.step_hz) - state.start_step
+    while state.step < target:
+        state = step(params, state)
+    return state
+
+
+def advance(params: PhysicalParams, state: FragmentState, steps: int) -> FragmentState:
+    for _ in range(max(0, steps)):
+        state = step(params, state)
+    return state
+
+
+def rubble(state: FragmentState) -> tuple[F64, float]:
+    """Where the debris lies for a hand-over as a destructible entity: the mean position of the
+    freed fragments and the radius of the circle (about that point, horizontally) holding them."""
+    pts = state.centres[state.free] if state.free.any() else state.centres
+    if len(pts) == 0:
+        return np.zeros(3), 0.0
+    centre = pts.sum(axis=0) / len(pts)
+    d = pts[:, :2] - centre[:2]
+    return centre, float(np.sqrt((d * d).sum(axis=1)).max())
+
+
+__all__ = [
+    "EventId",
+    "FragmentState",
+    "PhysicalParams",
+    "advance",
+    "advance_to",
+    "detonate",
+    "rubble",
+    "step",
+    "step_index",
+    "uniforms",
+]

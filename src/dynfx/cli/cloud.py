@@ -1,0 +1,48 @@
+"""``dynfx cloud puffs FILE``: a designed cloud's puff centres and sizes as JSON, for other simulators."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from dynfx.clouds.cloudfile import load
+from dynfx.clouds.distributions import puff_spacing
+
+HELP = "a designed cloud's puff centres and sizes as JSON (cloud puffs FILE)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    p = sub.add_parser(
+        "puffs", help="print the puff centres (metres, from the cloud's centre) and sizes"
+    )
+    p.add_argument("file", metavar="FILE", help="a cloud file written by the Cloud Modeler")
+    p.add_argument("--indent", type=int, default=None, help="pretty-print with this indent")
+
+
+def run(args: argparse.Namespace) -> int:
+    design = load(args.file)
+    centres, sizes = design.puffs()
+    doc = {
+        "file": str(args.file),
+        "puff_count": design.puff_count,
+        "distribution": design.distribution.value,
+        "rows": design.rows,
+        "depth": design.depth,
+        "form": design.form,
+        "units": "metres; centres relative to the cloud's centre, X right, Y depth, Z up; size = radius",
+        "spacing": puff_spacing(design.scale),
+        "material": {
+            "ambient": list(design.material.ambient),
+            "diffuse": list(design.material.diffuse),
+            "alpha": design.material.alpha,
+        },
+        "puffs": [
+            {"center": [round(float(c), 6) for c in centre], "size": float(size)}
+            for centre, size in zip(centres, sizes, strict=True)
+        ],
+    }
+    json.dump(doc, sys.stdout, indent=args.indent)
+    sys.stdout.write("\n")
+    return 0

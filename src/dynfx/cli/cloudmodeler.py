@@ -1,0 +1,80 @@
+"""``dynfx cloudmodeler -w FILE``: design a cloud interactively; ``w`` writes FILE (appendix A)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from dynfx.errors import UserError
+
+HELP = "design a cloud from puffs (keys of the thesis's appendix A); w writes FILE"
+
+
+def _eye(text: str) -> tuple[float, float, float, float, float]:
+    try:
+        parts = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected X,Y,Z,HEADING,PITCH numbers, got {text!r}"
+        ) from None
+    if len(parts) == 3:
+        parts += [0.0, 0.0]
+    if len(parts) != 5:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z[,HEADING,PITCH], got {text!r}")
+    return parts[0], parts[1], parts[2], parts[3], parts[4]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from dynfx.viewer.shell import add_viewer_arguments
+
+    parser.add_argument(
+        "-w",
+        "--write",
+        dest="file",
+        type=Path,
+        required=True,
+        metavar="FILE",
+        help="the cloud file that w writes (an existing valid one is loaded first)",
+    )
+    parser.add_argument(
+        "--new", action="store_true", help="start from the default cloud even if FILE exists"
+    )
+    parser.add_argument(
+        "--eye",
+        type=_eye,
+        metavar="X,Y,Z[,H,P]",
+        help="start the eye here (metres; heading and pitch in degrees)",
+    )
+    parser.add_argument(
+        "--panel", choices=("on", "off"), help="show the mouse panel (default: on in a window)"
+    )
+    add_viewer_arguments(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dynfx.clouds.cloudfile import load
+    from dynfx.viewer.cloudmodeler import CloudModelerTool
+    from dynfx.viewer.eye import EyeState
+    from dynfx.viewer.shell import options_from_args, run_tool
+
+    path: Path = args.file
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UserError(f"-w {path}: folder {folder} does not exist")
+    if path.is_dir():
+        raise UserError(f"-w {path}: is a folder, expected a cloud file name")
+    design = None
+    if path.exists() and not args.new:
+        try:
+            design = load(path)
+        except UserError as exc:
+            raise UserError(
+                f"{exc} (fix it, move it away, or pass --new to start afresh)"
+            ) from None
+    eye = None
+    if args.eye is not None:
+        x, y, z, h, p = args.eye
+        eye = EyeState(pos=(x, y, z), heading=h, pitch=p)
+    panel = None if args.panel is None else args.panel == "on"
+    tool = CloudModelerTool(path, design, eye=eye, panel=panel)
+    return run_tool(tool, options_from_args(args))

@@ -1,0 +1,127 @@
+"""The layered atmosphere on screen: fog from ``visibility(altitude)`` and the stratus layer.
+
+:func:`apply_atmosphere` sets the scene's fog (Panda3D linear fog, fully opaque at the visibility
+range for the eye's altitude, in the fog colour of that altitude) and the background colour, every
+frame the eye moves: flying into the layer closes the view smoothly because the visibility does.
+:class:`StratusNode` draws what pfEarthSky drew: the ground, and the cloud layer's bottom and top
+as two wide sheets in their colours, which the fog hides or reveals.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from dynfx.clouds.atmosphere import Atmosphere
+
+SHEET_HALF_WIDTH_M = 120_000.0
+
+# The sheets are a few huge triangles: fixed-function fog, computed per vertex, would fog them
+# completely, so they are fogged per fragment here (the same p3d_Fog the puffs read).
+_SHEET_VERT = """
+#version 330
+uniform mat4 p3d_ModelViewProjectionMatrix;
+uniform mat4 p3d_ModelViewMatrix;
+in vec4 p3d_Vertex;
+out vec3 pos_view;
+void main() {
+    pos_view = (p3d_ModelViewMatrix * p3d_Vertex).xyz;
+    gl_Position = p3d_ModelViewProjectionMatrix * p3d_Vertex;
+}
+"""
+_SHEET_FRAG = """
+#version 330
+uniform struct p3d_FogParameters { vec4 color; float density; float start; float end; float scale; } p3d_Fog;
+uniform vec4 sheet_color;
+uniform int fog_on;
+in vec3 pos_view;
+out vec4 frag;
+void main() {
+    vec4 c = sheet_color;
+    if (fog_on == 1) {
+        float f = clamp((p3d_Fog.end - length(pos_view)) / max(p3d_Fog.end - p3d_Fog.start, 1e-3), 0.0, 1.0);
+        c.rgb = mix(p3d_Fog.color.rgb, c.rgb, f);
+    }
+    frag = c;
+}
+"""
+
+
+def _base_of(app_or_base: Any) -> Any:
+    return getattr(app_or_base, "base", app_or_base)
+
+
+def apply_atmosphere(app_or_base: Any, atmosphere: Atmosphere, eye_altitude: float) -> float:
+    """Set fog and sky for an eye at ``eye_altitude``; returns the visibility range (metres)."""
+    from panda3d.core import Fog
+
+    base = _base_of(app_or_base)
+    render = base.render
+    vis = atmosphere.visibility(eye_altitude)
+    color = atmosphere.fog_color(eye_altitude)
+    fog = getattr(base, "_dynfx_fog", None)
+    if fog is None:
+        fog = Fog("dynfx-atmosphere")
+        base._dynfx_fog = fog
+        render.setFog(fog)
+    fog.setColor(*color)
+    # near-zero visibility inside the layer: begin fogging at once; outside, keep near things clear
+    fog.setLinearRange(min(0.05 * vis, 200.0), vis)
+    render.setShaderInput("fog_on", 1)
+    s = atmosphere.stratus
+    # under or in the layer the sky is overcast: the background is the fog's colour
+    overcast = s.shown and eye_altitude <= s.top + s.zone_above
+    if overcast or vis < atmosphere.general_visibility * 0.5:
+        base.setBackgroundColor(*color, 1.0)
+    else:
+        base.setBackgroundColor(*atmosphere.sky_color, 1.0)
+    lens = base.camLens
+    lens.setFar(max(lens.getFar(), min(2.0 * SHEET_HALF_WIDTH_M, 4.0 * vis)))
+    return vis
+
+
+class StratusNode:
+    """The ground and the stratus layer's two sheets, updated from an :class:`Atmosphere`."""
+
+    def __init__(self, parent: Any, atmosphere: Atmosphere, ground: bool = True) -> None:
+        from panda3d.core import CardMaker, Shader
+
+        shader = Shader.make(Shader.SL_GLSL, _SHEET_VERT, _SHEET_FRAG)
+        top = parent.getTop()
+        if top.getShaderInput("fog_on").getValueType() == 0:
+            top.setShaderInput("fog_on", 0)
+        self.root = parent.attachNewNode("stratus")
+        cm = CardMaker("sheet")
+        w = SHEET_HALF_WIDTH_M
+        cm.setFrame(-w, w, -w, w)
+        self.bottom = self.root.attachNewNode(cm.generate())
+        self.top = self.root.attachNewNode(cm.generate())
+        for sheet in (self.bottom, self.top):
+            sheet.setP(-90)  # the card lies in X-Z; turn it flat
+            sheet.setTwoSided(True)
+            sheet.setLightOff(1)
+            sheet.setShader(shader, 1)
+        self.ground = None
+        if ground:
+            self.ground = parent.attachNewNode(cm.generate())
+            self.ground.setP(-90)
+            self.ground.setTwoSided(True)
+            self.ground.setLightOff(1)
+            self.ground.setShader(shader, 1)
+        self.update(atmosphere)
+
+    def update(self, atmosphere: Atmosphere) -> None:
+        s = atmosphere.stratus
+        if s.shown:
+            self.root.show()
+        else:
+            self.root.hide()
+        self.bottom.setZ(s.bottom)
+        self.top.setZ(s.top)
+        self.bottom.setShaderInput("sheet_color", (*s.bottom_color, 1.0))
+        self.top.setShaderInput("sheet_color", (*s.top_color, 1.0))
+        if self.ground is not None:
+            self.ground.setShaderInput("sheet_color", (*atmosphere.ground_color, 1.0))
+
+    @property
+    def triangle_count(self) -> int:
+        return (4 if self.root.isHidden() is False else 0) + (2 if self.ground is not None else 0)

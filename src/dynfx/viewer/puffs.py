@@ -1,0 +1,355 @@
+"""Puffs on the GPU: one instanced draw for a whole cloud field, back to front.
+
+:class:`PuffField` holds one puff geometry (the classic three octagons or the camera-facing sprite of
+:mod:`dynfx.clouds.puff`) and draws it ``n`` times with hardware instancing
+(``glDrawArraysInstanced``): the puff centres and sizes live in a buffer texture that the vertex
+shader reads by ``gl_InstanceID``. Alpha blending needs the far puffs drawn first, so every
+:meth:`PuffField.update` sorts the puffs by distance to the camera (one vectorised ``argsort``) and
+uploads them in that order; OpenGL rasterises the instances of one draw call in order, so the
+blending is a correct back-to-front composite between puffs. (Within one classic puff, the three
+octagons cross each other; like the thesis's Performer puff, their fragments blend in strip order.)
+
+The shader computes the light exactly as :func:`dynfx.clouds.puff.shade` (fixed-function model,
+two-sided, PFTE_BLEND texture blend) and reads the scene's fog (set by
+:func:`dynfx.viewer.atmosphere.apply_atmosphere`) through Panda3D's ``p3d_Fog``.
+
+:class:`NodePerPuff` draws the same puffs the Performer way, one scene node per puff with
+fixed-function state; it is the benchmark's baseline.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from dynfx.clouds.puff import (
+    Light,
+    Material,
+    PuffGeometry,
+    classic_puff,
+    sprite_puff,
+    sun_direction,
+)
+
+ASSETS = Path(__file__).resolve().parent / "assets"
+SHADERS = Path(__file__).resolve().parent / "shaders"
+FORMS = ("sprite", "classic")
+
+_VERT = """
+#version 330
+uniform mat4 p3d_ModelViewProjectionMatrix;
+uniform mat4 p3d_ModelViewMatrix;
+uniform mat4 p3d_ProjectionMatrix;
+uniform mat4 p3d_ModelViewMatrixInverse;
+uniform samplerBuffer puff_data;
+uniform int sprite;
+in vec4 p3d_Vertex;
+in vec3 p3d_Normal;
+in vec2 p3d_MultiTexCoord0;
+out vec2 uv;
+out vec2 corner;
+out vec3 normal_model;
+out vec3 pos_view;
+void main() {
+    vec4 d = texelFetch(puff_data, gl_InstanceID);
+    uv = p3d_MultiTexCoord0;
+    corner = p3d_Vertex.xy;
+    if (sprite == 1) {
+        vec4 c = p3d_ModelViewMatrix * vec4(d.xyz, 1.0);
+        c.xy += p3d_Vertex.xy * d.w;
+        pos_view = c.xyz;
+        normal_model = vec3(0.0, 0.0, 1.0);
+        gl_Position = p3d_ProjectionMatrix * c;
+    } else {
+        vec4 p = vec4(d.xyz + p3d_Vertex.xyz * d.w, 1.0);
+        pos_view = (p3d_ModelViewMatrix * p).xyz;
+        normal_model = p3d_Normal;
+        gl_Position = p3d_ModelViewProjectionMatrix * p;
+    }
+}
+"""
+
+_FRAG = """
+#version 330
+uniform sampler2D p3d_Texture0;
+uniform mat4 p3d_ModelViewMatrixInverse;
+uniform struct p3d_FogParameters { vec4 color; float density; float start; float end; float scale; } p3d_Fog;
+uniform int sprite;
+uniform vec3 puff_ambient;
+uniform vec3 puff_diffuse;
+uniform float puff_alpha;
+uniform vec3 sun_ambient;
+uniform vec3 sun_color;
+uniform vec3 model_ambient;
+uniform vec3 sun_dir;
+uniform int two_sided;
+uniform int texture_only;
+uniform int fog_on;
+in vec2 uv;
+in vec2 corner;
+in vec3 normal_model;
+in vec3 pos_view;
+out vec4 frag;
+void main() {
+    vec4 tex = texture(p3d_Texture0, uv);
+    vec3 n;
+    if (sprite == 1) {
+        // the sprite is lit as the sphere it stands for: its normal bulges towards the eye
+        float r2 = min(dot(corner, corner), 1.0);
+        vec3 nv = vec3(corner, sqrt(1.0 - r2));
+        n = normalize(mat3(p3d_ModelViewMatrixInverse) * nv);
+    } else {
+        n = normalize(normal_model);
+        if (two_sided == 1 && !gl_FrontFacing) n = -n;
+    }
+    vec4 c;
+    if (texture_only == 1) {
+        c = tex;
+    } else {
+        vec3 lit = clamp((model_ambient + sun_ambient) * puff_ambient
+                         + max(dot(n, sun_dir), 0.0) * sun_color * puff_diffuse, 0.0, 1.0);
+        c = vec4(lit * (1.0 - tex.rgb) + tex.rgb, puff_alpha * tex.a);
+    }
+    if (fog_on == 1) {
+        float dist = length(pos_view);
+        float f = clamp((p3d_Fog.end - dist) / max(p3d_Fog.end - p3d_Fog.start, 1e-3), 0.0, 1.0);
+        c.rgb = mix(p3d_Fog.color.rgb, c.rgb, f);
+    }
+    if (c.a < 0.004) discard;
+    frag = c;
+}
+"""
+
+
+def load_puff_texture(path: Path | None = None) -> Any:
+    """The committed generated puff texture (clamped, mipmapped), as a Panda3D Texture."""
+    from panda3d.core import Filename, SamplerState, Texture
+
+    tex = Texture("puff")
+    p = path or ASSETS / "puff.png"
+    if not tex.read(Filename.fromOsSpecific(str(p))):
+        raise FileNotFoundError(p)
+    tex.setWrapU(SamplerState.WM_clamp)
+    tex.setWrapV(SamplerState.WM_clamp)
+    tex.setMinfilter(SamplerState.FT_linear_mipmap_linear)
+    tex.setMagfilter(SamplerState.FT_linear)
+    return tex
+
+
+def make_geom(geometry: PuffGeometry, name: str = "puff") -> Any:
+    """A Panda3D GeomNode holding ``geometry`` as triangle strips (one per polygon)."""
+    from panda3d.core import Geom, GeomNode, GeomTristrips, GeomVertexData, GeomVertexFormat
+
+    fmt = GeomVertexFormat.getV3n3t2()
+    vdata = GeomVertexData(name, fmt, Geom.UHStatic)
+    vdata.uncleanSetNumRows(len(geometry.vertices))
+    arr = np.concatenate([geometry.vertices, geometry.normals, geometry.texcoords], axis=1)
+    memoryview(vdata.modifyArray(0)).cast("B")[:] = np.ascontiguousarray(arr, np.float32).tobytes()
+    prim = GeomTristrips(Geom.UHStatic)
+    for strip in geometry.strips:
+        for i in strip:
+            prim.addVertex(int(i))
+        prim.closePrimitive()
+    geom = Geom(vdata)
+    geom.addPrimitive(prim)
+    node = GeomNode(name)
+    node.addGeom(geom)
+    return node
+
+
+def _rgb(v: tuple[float, float, float]) -> Any:
+    from panda3d.core import LVecBase3f
+
+    return LVecBase3f(*map(float, v))
+
+
+class PuffField:
+    """Draws up to any number of puffs with one instanced draw call, sorted back to front.
+
+    Parameters
+    ----------
+    parent : NodePath the puffs hang under (its space is the coordinate space of ``update``).
+    max_puffs : initial capacity of the instance buffer (it grows when needed).
+    texture : a Panda3D Texture, default the generated puff texture.
+    form : ``"sprite"`` (camera-facing, 2 triangles) or ``"classic"`` (three octagons, 18 triangles).
+    camera : the NodePath whose distance orders the puffs (default ShowBase's camera).
+    """
+
+    def __init__(
+        self,
+        parent: Any,
+        max_puffs: int,
+        texture: Any = None,
+        form: str = "sprite",
+        camera: Any = None,
+    ) -> None:
+        from panda3d.core import OmniBoundingVolume, Shader, TransparencyAttrib
+
+        if form not in FORMS:
+            raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+        self.form = form
+        self.geometry = sprite_puff() if form == "sprite" else classic_puff()
+        self.nodepath = parent.attachNewNode(make_geom(self.geometry, f"puffs-{form}"))
+        self.nodepath.node().setBounds(OmniBoundingVolume())
+        self.nodepath.node().setFinal(True)
+        self.nodepath.setTransparency(TransparencyAttrib.MAlpha)
+        self.nodepath.setDepthWrite(False)
+        self.nodepath.setTwoSided(True)
+        self.nodepath.setLightOff(1)
+        self.nodepath.setBin("transparent", 10)
+        self.nodepath.setShader(Shader.make(Shader.SL_GLSL, _VERT, _FRAG))
+        self.nodepath.setTexture(texture if texture is not None else load_puff_texture(), 1)
+        self.nodepath.setShaderInput("sprite", 1 if form == "sprite" else 0)
+        self._camera = camera
+        self._capacity = 0
+        self._buffer: Any = None
+        self._grow(max(1, int(max_puffs)))
+        self.count = 0
+        self.order: npt.NDArray[np.intp] = np.zeros(0, dtype=np.intp)
+        top = self.nodepath.getTop()
+        if top.getShaderInput("fog_on").getValueType() == 0:  # M_invalid: no atmosphere applied yet
+            top.setShaderInput("fog_on", 0)
+        self.set_material(Material(), Light())
+        self.nodepath.setInstanceCount(0)
+
+    # ------------------------------------------------------------------------------------------
+    def _grow(self, capacity: int) -> None:
+        from panda3d.core import GeomEnums, Texture
+
+        tex = Texture("puff-data")
+        tex.setupBufferTexture(capacity, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic)
+        self._buffer = tex
+        self._capacity = capacity
+        self.nodepath.setShaderInput("puff_data", tex)
+
+    @property
+    def triangle_count(self) -> int:
+        return self.count * self.geometry.triangle_count
+
+    def set_fog(self, on: bool | None) -> None:
+        """Force the scene's fog (``render.setFog``) on or off for these puffs; ``None`` inherits
+        from the scene (``apply_atmosphere`` turns it on for everything under ``render``)."""
+        if on is None:
+            self.nodepath.clearShaderInput("fog_on")
+            return
+        self.nodepath.setShaderInput("fog_on", 1 if on else 0)
+
+    def set_material(self, material: Material, light: Light) -> None:
+        np_ = self.nodepath
+        np_.setShaderInput("puff_ambient", _rgb(material.ambient))
+        np_.setShaderInput("puff_diffuse", _rgb(material.diffuse))
+        np_.setShaderInput("puff_alpha", float(material.alpha))
+        np_.setShaderInput("texture_only", 1 if material.texture_only else 0)
+        np_.setShaderInput("sun_ambient", _rgb(light.sun_ambient))
+        np_.setShaderInput("sun_color", _rgb(light.sun_color))
+        np_.setShaderInput("model_ambient", _rgb(light.model_ambient))
+        np_.setShaderInput("sun_dir", _rgb(tuple(sun_direction(light.quadrant).tolist())))  # type: ignore[arg-type]
+        np_.setShaderInput("two_sided", 1 if light.two_sided else 0)
+
+    def eye_position(self) -> npt.NDArray[np.float64]:
+        cam = self._camera
+        if cam is None:
+            from direct.showbase import ShowBaseGlobal
+
+            cam = ShowBaseGlobal.base.camera
+        p = cam.getPos(self.nodepath.getParent())
+        return np.array([p.x, p.y, p.z], dtype=np.float64)
+
+    def update(
+        self,
+        centers: npt.ArrayLike,
+        sizes: npt.ArrayLike,
+        material: Material | None = None,
+        light: Light | None = None,
+        eye: npt.ArrayLike | None = None,
+    ) -> None:
+        """Draw puffs at ``centers`` (n, 3) with radii ``sizes`` (n,) this frame, far ones first."""
+        c = np.asarray(centers, dtype=np.float32).reshape(-1, 3)
+        s = np.broadcast_to(np.asarray(sizes, dtype=np.float32), (c.shape[0],))
+        n = c.shape[0]
+        if n > self._capacity:
+            self._grow(max(n, 2 * self._capacity))
+        if material is not None or light is not None:
+            self.set_material(material or Material(), light or Light())
+        e = self.eye_position() if eye is None else np.asarray(eye, dtype=np.float64)
+        d2 = np.sum((c - e.astype(np.float32)) ** 2, axis=1)
+        self.order = np.argsort(-d2, kind="stable")
+        data = np.empty((n, 4), dtype=np.float32)
+        data[:, :3] = c[self.order]
+        data[:, 3] = s[self.order]
+        if n:
+            ram = memoryview(self._buffer.modifyRamImage()).cast("B")
+            ram[: data.nbytes] = data.tobytes()
+        self.count = n
+        self.nodepath.setInstanceCount(n)
+
+    def remove(self) -> None:
+        self.nodepath.removeNode()
+
+
+class NodePerPuff:
+    """The Performer way: one scene node (pfDCS) per puff sharing one geometry node (pfGeode).
+
+    Fixed-function material, sun and light model, PFTE_BLEND-like texture blend, and Panda3D's
+    transparent bin sorting the nodes back to front every frame. For the benchmark's baseline.
+    """
+
+    def __init__(self, parent: Any, texture: Any = None, form: str = "classic") -> None:
+        from panda3d.core import (
+            AmbientLight,
+            DirectionalLight,
+            TextureStage,
+            TransparencyAttrib,
+        )
+        from panda3d.core import Material as PMaterial
+
+        self.geometry = classic_puff() if form == "classic" else sprite_puff()
+        self.root = parent.attachNewNode("puffs-per-node")
+        self.geode = make_geom(self.geometry, "puff-geode")
+        self.root.setTransparency(TransparencyAttrib.MAlpha)
+        self.root.setDepthWrite(False)
+        self.root.setTwoSided(True)
+        self.root.setBin("transparent", 10)
+        stage = TextureStage("puff")
+        stage.setMode(TextureStage.MBlend)
+        stage.setColor((1, 1, 1, 1))
+        self.root.setTexture(stage, texture if texture is not None else load_puff_texture())
+        mat, light = Material(), Light()
+        pm = PMaterial()
+        pm.setAmbient((*mat.ambient, 1))
+        pm.setDiffuse((*mat.diffuse, mat.alpha))
+        pm.setTwoside(True)
+        self.root.setMaterial(pm)
+        sun = DirectionalLight("sun")
+        sun.setColor((*light.sun_color, 1))
+        sun.setDirection(tuple(-sun_direction(light.quadrant)))
+        amb = AmbientLight("ambient")
+        amb.setColor(
+            (*(a + b for a, b in zip(light.sun_ambient, light.model_ambient, strict=True)), 1)
+        )
+        self._lights = [self.root.attachNewNode(sun), self.root.attachNewNode(amb)]
+        for ln in self._lights:
+            self.root.setLight(ln)
+        self.nodes: list[Any] = []
+
+    @property
+    def triangle_count(self) -> int:
+        return len(self.nodes) * self.geometry.triangle_count
+
+    def update(self, centers: npt.ArrayLike, sizes: npt.ArrayLike) -> None:
+        c = np.asarray(centers, dtype=np.float64).reshape(-1, 3)
+        s = np.broadcast_to(np.asarray(sizes, dtype=np.float64), (c.shape[0],))
+        while len(self.nodes) < len(c):
+            dcs = self.root.attachNewNode(f"dcs-{len(self.nodes)}")
+            dcs.attachNewNode(self.geode)  # shared instancing: every pfDCS parents the one geode
+            self.nodes.append(dcs)
+        while len(self.nodes) > len(c):
+            self.nodes.pop().removeNode()
+        for node, (x, y, z), size in zip(self.nodes, c, s, strict=True):
+            node.setPosHprScale(x, y, z, 0, 0, 0, size, size, size)
+
+    def remove(self) -> None:
+        self.root.removeNode()

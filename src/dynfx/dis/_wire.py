@@ -39,3 +39,10 @@ def expect_length(name: str, length: int, expected: int) -> None:
         raise Malformed(
             "length", f"{name}: length field says {length} bytes, the layout needs {expected}", 8
         )
+
+
+def expect_at_least(name: str, length: int, minimum: int) -> None:
+    if length < minimum:
+        raise Malformed(
+            "length", f"{name}: length field says {length} bytes, the fixed part needs {minimum}", 8
+        )

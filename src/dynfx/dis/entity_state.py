@@ -16,7 +16,7 @@ from typing import ClassVar
 from dynfx.dis import _check
 from dynfx.dis._check import Vec3
 from dynfx.dis._fast import builder
-from dynfx.dis._wire import Codec
+from dynfx.dis._wire import Codec, expect_at_least
 from dynfx.dis.enums import DeadReckoningAlgorithm, PduType
 from dynfx.dis.errors import FieldError
 from dynfx.dis.records import (
@@ -125,6 +125,7 @@ _unpack = FIXED.unpack_from
 
 
 def decode_entity_state(buf: bytes, start: int, length: int) -> EntityState:
+    expect_at_least("Entity State", length, ENTITY_STATE_SIZE)
     v = _unpack(buf, start + 12)
     params = decode_variable_parameters(
         "Entity State", buf, start, v[4], ENTITY_STATE_SIZE, length, 19

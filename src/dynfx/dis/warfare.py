@@ -13,7 +13,7 @@ from typing import ClassVar
 from dynfx.dis import _check
 from dynfx.dis._check import Vec3
 from dynfx.dis._fast import builder
-from dynfx.dis._wire import Codec, expect_length
+from dynfx.dis._wire import Codec, expect_at_least, expect_length
 from dynfx.dis.enums import DetonationResult, PduType
 from dynfx.dis.errors import FieldError
 from dynfx.dis.records import (
@@ -111,6 +111,7 @@ def encode_fire(p: Fire) -> bytes:
 
 
 def decode_detonation(buf: bytes, start: int, length: int) -> Detonation:
+    expect_at_least("Detonation", length, DETONATION_SIZE)
     v = DETONATION.unpack_from(buf, start + 12)
     params = decode_variable_parameters(
         "Detonation", buf, start, v[33], DETONATION_SIZE, length, 101

@@ -1,0 +1,141 @@
+"""Bundles and bad input: each problem is a typed, counted error; the other PDUs survive."""
+
+from __future__ import annotations
+
+import struct
+
+import pytest
+
+from dynfx.dis import (
+    CreateModify,
+    Decoded,
+    DecodeError,
+    DecodeStats,
+    Deletion,
+    EntityState,
+    FieldError,
+    Header,
+    ReplyObject,
+    RequestId,
+    SequenceRecord,
+    UnknownPdu,
+    VariableParameter,
+    decode_datagram,
+    encode_bundle,
+    encode_pdu,
+)
+
+S = SequenceRecord(1, 2, 3)
+CM = CreateModify(S, 5, 1, 1, (1.0, 2.0, 3.0))
+DEL = Deletion(S, 5, (1.0, 2.0, 3.0))
+
+
+def test_header_bytes_for_dis_5_6_7() -> None:
+    for v in (5, 6):
+        data = encode_pdu(DEL, Header(protocol_version=v, exercise_id=9, timestamp=0xA1B2C3D4))
+        assert data[:12] == bytes([v, 9, 231, 0, 0xA1, 0xB2, 0xC3, 0xD4, 0, 48, 0, 0])
+    data = encode_pdu(DEL, Header(protocol_version=7, exercise_id=9, timestamp=1, pdu_status=0x25))
+    assert data[:12] == bytes([7, 9, 231, 0, 0, 0, 0, 1, 0, 48, 0x25, 0])
+    es = encode_pdu(EntityState((1, 1, 1)), Header(protocol_version=7))
+    assert es[3] == 1 and es[8:10] == b"\x00\x90"  # family filled from the PDU, length 144
+    h = Header(protocol_version=7, protocol_family=0)
+    assert encode_pdu(EntityState((1, 1, 1)), h)[3] == 0  # an explicit family is kept
+
+
+def test_header_validates() -> None:
+    for bad in (
+        {"protocol_version": 3},
+        {"protocol_version": 8},
+        {"exercise_id": 256},
+        {"timestamp": -1},
+    ):
+        with pytest.raises(FieldError):
+            Header(**bad)  # type: ignore[arg-type]
+
+
+def test_middle_pdu_bad_others_survive() -> None:
+    good1, good2 = encode_pdu(CM), encode_pdu(DEL)
+    bad = bytearray(encode_pdu(RequestId((S, S))))
+    struct.pack_into(">H", bad, 12, 3)
+    stats = DecodeStats()
+    items = decode_datagram(good1 + bytes(bad) + good2, stats)
+    assert [type(i) for i in items] == [Decoded, DecodeError, Decoded]
+    err = items[1]
+    assert isinstance(err, DecodeError)
+    assert (err.pdu_type, err.offset, err.kind, err.field_offset) == (232, 92, "count", 12)
+    assert (
+        str(err)
+        == "PDU type 232 (request_id) at offset 92: Request ID: count field says 3 entries, the length holds 2"
+    )
+    assert err.data == bytes(bad)
+    assert items[2].offset == 92 + len(bad)  # type: ignore[union-attr]
+    assert stats.errors == {"count": 1} and stats.pdus == {"create_modify": 1, "deletion": 1}
+
+
+@pytest.mark.parametrize(
+    ("data", "kind", "text"),
+    [
+        (b"\x06\x01\xe6", "short", "3 bytes left, shorter than the 12-byte header"),
+        (b"", None, None),
+        (bytes([9]) + encode_pdu(DEL)[1:], "version", "protocol version 9 is not DIS 4-7"),
+        (encode_pdu(DEL)[:8] + b"\x00\x05" + encode_pdu(DEL)[10:], "length", "length field 5 is shorter"),
+        (encode_pdu(DEL)[:8] + b"\x00\x64" + encode_pdu(DEL)[10:], "truncated", "length field says 100 bytes, only 48 left"),
+        (encode_pdu(DEL)[:8] + b"\x00\x2c" + encode_pdu(DEL)[10:44], "length", "Deletion: length field says 44 bytes, the layout needs 48"),
+        (encode_pdu(ReplyObject((CM,)))[:-1], "truncated", "length field says 96 bytes, only 95 left"),
+    ],
+)  # fmt: skip
+def test_each_kind_of_damage(data: bytes, kind: str | None, text: str | None) -> None:
+    items = decode_datagram(data)
+    if kind is None:
+        assert items == []
+        return
+    (err,) = items
+    assert isinstance(err, DecodeError) and err.kind == kind and text in err.reason, err
+
+
+def test_reply_object_count_and_length_disagree() -> None:
+    data = bytearray(encode_pdu(ReplyObject((CM, CM))))
+    struct.pack_into(">H", data, 14, 1)
+    (err,) = decode_datagram(bytes(data))
+    assert isinstance(err, DecodeError) and err.kind == "count" and err.field_offset == 14
+    data = bytearray(encode_pdu(ReplyObject((CM,))) + bytes(8))
+    struct.pack_into(">H", data, 8, len(data))
+    (err,) = decode_datagram(bytes(data))
+    assert isinstance(err, DecodeError) and err.kind == "length" and "not 16 + 80n" in err.reason
+
+
+def test_entity_state_variable_parameter_count_must_match_length() -> None:
+    vp = VariableParameter(0, bytes(15))
+    data = bytearray(encode_pdu(EntityState((1, 1, 1), variable_parameters=(vp, vp))))
+    data[19] = 3
+    (err,) = decode_datagram(bytes(data))
+    assert (
+        isinstance(err, DecodeError)
+        and err.kind == "count"
+        and "3 variable parameters need 192" in err.reason
+    )
+
+
+def test_unknown_types_are_kept_whole() -> None:
+    raw = bytes([7, 1, 72, 1, 0, 0, 0, 5, 0, 20, 0, 0]) + b"attribut"
+    items = decode_datagram(raw + encode_pdu(DEL))
+    first = items[0]
+    assert isinstance(first, Decoded) and first.pdu == UnknownPdu(72, b"attribut")
+    assert encode_pdu(first.pdu, first.header) == raw
+    assert isinstance(items[1], Decoded) and items[1].pdu == DEL
+
+
+def test_encode_bundle_and_local_misuse() -> None:
+    data = encode_bundle([(CM, None), (DEL, Header(protocol_version=7))])
+    assert [i.pdu for i in decode_datagram(data)] == [CM, DEL]  # type: ignore[union-attr]
+    with pytest.raises(FieldError):
+        encode_pdu(object())
+    with pytest.raises(FieldError):
+        encode_pdu(UnknownPdu(200, bytes(70000)))
+
+
+def test_memoryview_and_bytearray_input() -> None:
+    data = encode_pdu(CM)
+    for form in (bytearray(data), memoryview(data)):
+        (item,) = decode_datagram(form)
+        assert isinstance(item, Decoded) and item.pdu == CM

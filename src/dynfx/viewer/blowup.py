@@ -1,0 +1,299 @@
+"""The explosions test harness (thesis appendix D): shoot models and watch them explode.
+
+Models stand at the given positions; the eye starts at 0,0,0 looking along +y. The keys of
+appendix D move the eye; ``s`` shoots a ray from the eye through the cross-hair, and the nearest
+model it meets within 5000 m explodes about the point hit. Any number of explosions run at once,
+each independent. Every model is drawn from its explodable form (``FragmentNode``), intact until hit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dynfx.explosions.form import ExplodableForm
+from dynfx.explosions.physical import (
+    EventId,
+    FragmentState,
+    PhysicalParams,
+    advance_to,
+    detonate,
+)
+from dynfx.explosions.pick import MAX_RANGE, ray_hit
+from dynfx.explosions.pose import all_vertices, fragment_vertices
+from dynfx.explosions.thesis import ThesisParams, ThesisState, thesis_start, thesis_step
+from dynfx.viewer.shell import Tool, ViewerApp
+
+#: one "unit" of the appendix's keys: a metre of movement, a degree of turn
+MOVE_STEP = 1.0
+TURN_STEP = 1.0
+
+KEYS_HELP = "s shoot | arrows move | pgup/pgdn up/down | 8/2 pitch | 4/6 heading | f1 stats"
+
+
+@dataclass
+class Target:
+    """One model in the world: its explodable form, where it stands, and its explosion if hit."""
+
+    name: str
+    form: ExplodableForm
+    position: np.ndarray
+    node: Any = None
+    explosion: FragmentState | ThesisState | None = None
+    event: EventId | None = None
+    hit_time: float = 0.0
+    dirty: bool = False
+    log: list[str] = field(default_factory=list)
+
+    def rest_polygons(self) -> list[np.ndarray]:
+        """The intact model's polygons in world coordinates, set by set."""
+        return [s.positions + self.position for s in self.form.sets]
+
+
+class BlowupTool(Tool):
+    title = "dynfx blowup"
+    stats_key = "f1"
+
+    def __init__(
+        self,
+        models: list[tuple[str, ExplodableForm, tuple[float, float, float]]],
+        motion: str = "physical",
+        dump_fragments: Path | None = None,
+        site: int = 1,
+        application: int = 1,
+    ) -> None:
+        self.targets = [Target(n, f, np.array(p, dtype=np.float64)) for n, f, p in models]
+        self.motion = motion
+        self.dump_fragments = dump_fragments
+        self.site, self.application = site, application
+        self.physical = PhysicalParams()
+        self.thesis = ThesisParams()
+        self.eye = np.zeros(3)
+        self.heading = 0.0  # degrees, 0 = +y, positive turns right
+        self.pitch = 0.0
+        self.t = 0.0
+        self.shots = self.hits = self.misses = 0
+        self.events: list[str] = []
+        self.app: ViewerApp | None = None
+
+    # ----- scene ------------------------------------------------------------------------------
+    def setup(self, app: ViewerApp) -> None:
+        from panda3d.core import AmbientLight, DirectionalLight, Vec4
+
+        from dynfx.viewer.fragments import FragmentNode
+
+        self.app = app
+        app.base.camLens.setNearFar(0.1, 10000.0)
+        app.base.camLens.setFov(60)
+        for i, t in enumerate(self.targets):
+            holder = app.render.attachNewNode(f"model-{i}")
+            holder.setPos(*t.position)
+            t.node = FragmentNode(holder, t.form, name=Path(t.name).name)
+        sun = DirectionalLight("sun")
+        sun.setColor(Vec4(0.85, 0.85, 0.8, 1))
+        sun_np = app.render.attachNewNode(sun)
+        sun_np.setHpr(-30, -50, 0)
+        amb = AmbientLight("ambient")
+        amb.setColor(Vec4(0.45, 0.45, 0.5, 1))
+        app.render.setLight(sun_np)
+        app.render.setLight(app.render.attachNewNode(amb))
+        self._ground(app)
+        self._crosshair(app)
+        self._place_camera()
+
+    def _ground(self, app: ViewerApp) -> None:
+        from panda3d.core import CardMaker
+
+        if not self.targets:
+            return
+        z = min(float(t.form.bounds()[0][2] + t.position[2]) for t in self.targets)
+        cm = CardMaker("ground")
+        cm.setFrame(-2000, 2000, -2000, 2000)
+        ground = app.render.attachNewNode(cm.generate())
+        ground.setP(-90)
+        ground.setZ(z - 0.02)
+        ground.setColor(0.42, 0.47, 0.33, 1)
+        ground.setTwoSided(True)
+
+    def _crosshair(self, app: ViewerApp) -> None:
+        from panda3d.core import LineSegs
+
+        ls = LineSegs("crosshair")
+        ls.setThickness(2.0)
+        ls.setColor(1, 0.15, 0.1, 1)
+        arms = [(-0.04, 0.0, -0.012, 0.0), (0.012, 0.0, 0.04, 0.0)]
+        arms += [(0.0, -0.04, 0.0, -0.012), (0.0, 0.012, 0.0, 0.04)]
+        for x0, z0, x1, z1 in arms:
+            ls.moveTo(x0, 0, z0)
+            ls.drawTo(x1, 0, z1)
+        app.aspect2d.attachNewNode(ls.create())
+
+    def _place_camera(self) -> None:
+        assert self.app is not None
+        self.app.camera.setPos(*self.eye)
+        self.app.camera.setHpr(-self.heading, self.pitch, 0)
+
+    # ----- the eye ----------------------------------------------------------------------------
+    def view_direction(self) -> np.ndarray:
+        h, p = math.radians(self.heading), math.radians(self.pitch)
+        return np.array([math.sin(h) * math.cos(p), math.cos(h) * math.cos(p), math.sin(p)])
+
+    def on_key(self, key: str) -> None:
+        h = math.radians(self.heading)
+        forward = np.array([math.sin(h), math.cos(h), 0.0])
+        right = np.array([math.cos(h), -math.sin(h), 0.0])
+        moves = {
+            "arrow_up": forward,
+            "arrow_down": -forward,
+            "arrow_right": right,
+            "arrow_left": -right,
+            "page_up": np.array([0.0, 0.0, 1.0]),
+            "page_down": np.array([0.0, 0.0, -1.0]),
+        }
+        if key in moves:
+            self.eye = self.eye + MOVE_STEP * moves[key]
+        elif key == "8":
+            self.pitch = min(self.pitch + TURN_STEP, 89.0)
+        elif key == "2":
+            self.pitch = max(self.pitch - TURN_STEP, -89.0)
+        elif key == "6":
+            self.heading += TURN_STEP
+        elif key == "4":
+            self.heading -= TURN_STEP
+        elif key == "s":
+            self.shoot()
+        else:
+            return
+        if self.app is not None:
+            self._place_camera()
+
+    # ----- shooting ---------------------------------------------------------------------------
+    def shoot(self) -> None:
+        """A ray from the eye through the cross-hair; the nearest intact model within 5000 m explodes."""
+        self.shots += 1
+        d = self.view_direction()
+        best: tuple[float, Target, np.ndarray] | None = None
+        for t in self.targets:
+            if t.explosion is not None:
+                continue
+            for polys in t.rest_polygons():
+                hit = ray_hit(polys, self.eye, d, MAX_RANGE)
+                if hit is not None and (best is None or hit.distance < best[0]):
+                    best = (hit.distance, t, hit.point)
+        if best is None:
+            self.misses += 1
+            msg = f"missed: nothing in the cross-hair within {MAX_RANGE:.0f} m"
+            self.events.append(f"miss at t={self.t:.3f}s")
+            if self.app is not None:
+                self.app.message(msg)
+            return
+        dist, target, point = best
+        self.hits += 1
+        self.explode(target, point)
+        self.events.append(
+            f"hit {Path(target.name).name} at ({point[0]:.2f}, {point[1]:.2f}, {point[2]:.2f})"
+            f" range {dist:.1f} m t={self.t:.3f}s"
+        )
+        if self.app is not None:
+            self.app.message(f"hit {Path(target.name).name} at {dist:.1f} m")
+
+    def explode(self, target: Target, world_point: np.ndarray) -> None:
+        local = world_point - target.position
+        target.hit_time = self.t
+        if self.motion == "thesis":
+            target.explosion = thesis_start(target.form, local, self.thesis)
+        else:
+            target.event = EventId(self.site, self.application, self.shots)
+            target.explosion = detonate(
+                target.form, local, target.event, self.physical, time=self.t
+            )
+        target.dirty = True
+
+    # ----- frame phases -----------------------------------------------------------------------
+    def simulate(self, t: float, dt: float) -> None:
+        self.t = t
+        for target in self.targets:
+            e = target.explosion
+            if isinstance(e, ThesisState):
+                if not e.finished:
+                    target.explosion = thesis_step(self.thesis, e, dt)
+                    target.dirty = True
+            elif isinstance(e, FragmentState) and not e.settled:
+                new = advance_to(self.physical, e, t)
+                target.dirty = new is not e
+                target.explosion = new
+
+    def sync(self) -> None:
+        for target in self.targets:
+            if target.dirty and target.explosion is not None:
+                target.node.update(target.explosion)
+                target.dirty = False
+
+    def hud_lines(self) -> list[str]:
+        e = self.eye
+        return [
+            f"eye {e[0]:.0f} {e[1]:.0f} {e[2]:.0f}  heading {self.heading:.0f}  pitch {self.pitch:.0f}",
+            f"motion: {self.motion}   shots {self.shots}  hits {self.hits}  misses {self.misses}",
+            KEYS_HELP,
+        ]
+
+    def counts(self) -> dict[str, int]:
+        exploding = [t for t in self.targets if t.explosion is not None]
+        active = 0
+        moving = 0
+        for t in exploding:
+            e = t.explosion
+            if isinstance(e, FragmentState):
+                active += int(not e.settled)
+                moving += e.num_moving
+            elif isinstance(e, ThesisState):
+                active += int(not e.finished)
+                moving += 0 if e.finished else len(e.centres)
+        return {
+            "models": len(self.targets),
+            "explosions": active,
+            "moving fragments": moving,
+            "triangles": sum(t.form.num_triangles + 2 * t.form.num_quads for t in self.targets),
+            "shots": self.shots,
+            "hits": self.hits,
+            "misses": self.misses,
+        }
+
+    # ----- results ----------------------------------------------------------------------------
+    def fragment_positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World positions of every fragment corner, the model of each corner, and which models
+        exploded."""
+        parts, owner = [], []
+        for i, t in enumerate(self.targets):
+            if t.explosion is not None:
+                v = all_vertices(t.form, t.explosion)
+            else:
+                v = np.concatenate([s.positions.reshape(-1, 3) for s in t.form.sets])
+            parts.append(v + t.position)
+            owner.append(np.full(len(v), i, dtype=np.int32))
+        exploded = np.array([t.explosion is not None for t in self.targets])
+        return np.concatenate(parts), np.concatenate(owner), exploded
+
+    def on_exit(self) -> None:
+        if self.dump_fragments is None:
+            return
+        positions, owner, exploded = self.fragment_positions()
+        self.dump_fragments.parent.mkdir(parents=True, exist_ok=True)
+        rest = np.concatenate(
+            [np.concatenate([p.reshape(-1, 3) for p in t.rest_polygons()]) for t in self.targets]
+        )
+        np.savez(
+            self.dump_fragments,
+            positions=positions,
+            rest_positions=rest,
+            model=owner,
+            exploded=exploded,
+            time=np.array(self.t),
+        )
+
+
+__all__ = ["BlowupTool", "fragment_vertices"]

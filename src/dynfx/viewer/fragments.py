@@ -1,0 +1,131 @@
+"""Draw an explodable form's fragments from arrays.
+
+``FragmentNode(parent, form)`` builds one Geom per polygon set -- its own vertices per polygon,
+colours in the set's binding expanded to the vertices, texture coordinates and texture kept -- and
+``update(pose)`` copies the fragments' corners and normals for a pose (either motion model's state,
+or :data:`REST` for the intact model) into the vertex buffer in one block copy per set. Nothing of
+the simulation lives on the scene node: it only reads the pose it is given.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dynfx.explosions.form import Binding, ExplodableForm, PolygonSet
+from dynfx.explosions.pose import Pose, fragment_normals, fragment_vertices, identity
+
+F32 = np.float32
+
+
+class RestPose:
+    """The intact model: every fragment at its rest centre, unrotated."""
+
+    def __init__(self, form: ExplodableForm) -> None:
+        self.centres = form.centroids()
+        self.orientations = identity(len(self.centres))
+
+
+def _expand_colours(s: PolygonSet) -> np.ndarray:
+    n, k = len(s), s.corners
+    if s.colors is None or s.color_binding is Binding.OFF:
+        return np.ones((n, k, 4), dtype=F32)
+    if s.color_binding is Binding.OVERALL:
+        return np.broadcast_to(s.colors.astype(F32), (n, k, 4)).copy()
+    if s.color_binding is Binding.PER_PRIMITIVE:
+        return np.repeat(s.colors.astype(F32)[:, None, :], k, axis=1)
+    return s.colors.astype(F32).reshape(n, k, 4)
+
+
+def _formats() -> tuple[Any, Any]:
+    from panda3d.core import Geom, GeomVertexArrayFormat, GeomVertexFormat, InternalName
+
+    dynamic = GeomVertexArrayFormat()
+    dynamic.addColumn(InternalName.getVertex(), 3, Geom.NTFloat32, Geom.CPoint)
+    dynamic.addColumn(InternalName.getNormal(), 3, Geom.NTFloat32, Geom.CNormal)
+    static = GeomVertexArrayFormat()
+    static.addColumn(InternalName.getColor(), 4, Geom.NTFloat32, Geom.CColor)
+    static.addColumn(InternalName.getTexcoord(), 2, Geom.NTFloat32, Geom.CTexcoord)
+    fmt = GeomVertexFormat()
+    fmt.addArray(dynamic)
+    fmt.addArray(static)
+    return GeomVertexFormat.registerFormat(fmt), None  # (format, reserved)
+
+
+class FragmentNode:
+    """A scene node drawing ``form``'s fragments; ``update(pose)`` moves them."""
+
+    def __init__(self, parent: Any, form: ExplodableForm, name: str = "fragments") -> None:
+        from panda3d.core import (
+            ColorAttrib,
+            Geom,
+            GeomEnums,
+            GeomNode,
+            GeomTriangles,
+            GeomVertexData,
+            SamplerState,
+            TexturePool,
+        )
+
+        self.form = form
+        self.node = GeomNode(name)
+        self.path = parent.attachNewNode(self.node)
+        self.path.setTwoSided(True)  # tumbling fragments show both faces
+        fmt, _ = _formats()
+        self._vdata: list[Any] = []
+        for s in form.sets:
+            n, k = len(s), s.corners
+            vdata = GeomVertexData(name, fmt, Geom.UHDynamic)
+            vdata.setNumRows(n * k)
+            static = np.zeros((n, k, 6), dtype=F32)
+            static[..., 0:4] = _expand_colours(s)
+            if s.texcoords is not None:
+                static[..., 4:6] = s.texcoords
+            vdata.modifyArray(1).modifyHandle().copyDataFrom(np.ascontiguousarray(static))
+            prim = GeomTriangles(Geom.UHStatic)
+            if k == 3:
+                prim.addConsecutiveVertices(0, n * 3)
+            else:  # a quad draws as two triangles of its own four vertices
+                base = (np.arange(n, dtype=np.uint32) * 4)[:, None]
+                idx = (base + np.array([0, 1, 2, 0, 2, 3], dtype=np.uint32)).reshape(-1)
+                prim.setIndexType(GeomEnums.NT_uint32)
+                arr = prim.modifyVertices()
+                arr.setNumRows(len(idx))
+                arr.modifyHandle().copyDataFrom(np.ascontiguousarray(idx))
+            geom = Geom(vdata)
+            geom.addPrimitive(prim)
+            state = self._state(s, ColorAttrib, TexturePool, SamplerState)
+            self.node.addGeom(geom, state)
+            self._vdata.append(vdata)
+        self.update(RestPose(form))
+
+    @staticmethod
+    def _state(s: PolygonSet, ColorAttrib: Any, TexturePool: Any, SamplerState: Any) -> Any:
+        from panda3d.core import RenderState, TextureAttrib
+
+        attribs = [ColorAttrib.makeVertex()]
+        if s.texture and s.texcoords is not None and Path(s.texture).is_file():
+            tex = TexturePool.loadTexture(s.texture)
+            if tex is not None:
+                attribs.append(TextureAttrib.make(tex))
+        return RenderState.make(*attribs)
+
+    def update(self, pose: Pose) -> None:
+        """Place every fragment as ``pose`` says (one block copy per polygon set)."""
+        verts = fragment_vertices(self.form, pose)
+        normals = fragment_normals(self.form, pose)
+        for vdata, v, nrm in zip(self._vdata, verts, normals, strict=True):
+            n, k = v.shape[0], v.shape[1]
+            block = np.empty((n, k, 6), dtype=F32)
+            block[..., 0:3] = v
+            block[..., 3:6] = nrm[:, None, :]
+            vdata.modifyArray(0).modifyHandle().copyDataFrom(block)
+
+    def remove(self) -> None:
+        self.path.removeNode()
+
+    @property
+    def triangles(self) -> int:
+        return self.form.num_triangles + 2 * self.form.num_quads

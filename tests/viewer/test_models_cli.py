@@ -1,0 +1,60 @@
+"""`dynfx explodable MODEL --json`."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("panda3d")
+
+
+def explodable(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "dynfx", "explodable", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_teapot_report() -> None:
+    out = explodable("teapot", "--json")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)  # stdout is the JSON alone: loader chatter stays off it
+    assert doc["primitives_before"] == {"triangles": 288, "tristrips": 70}
+    assert doc["triangles_after"] == doc["fragments"] > 358
+    assert doc["quads_after"] == 0
+    assert doc["color_bindings"] == {"overall": 4}
+    assert doc["normal_binding_after"] == "per_primitive"
+    assert doc["texcoords_kept"] is False
+
+
+def test_tank_report_and_texture_warning(shared_data: Path) -> None:
+    out = explodable(str(shared_data / "models" / "tank.FLT"), "--json")
+    assert out.returncode == 0
+    doc = json.loads(out.stdout)
+    assert doc["triangles_after"] == 2495 and doc["texcoords_kept"] is True
+    assert doc["color_bindings"] == {"overall": 3}
+    assert "warning" in out.stderr and "2s19_ru_desert.tga" in out.stderr
+
+
+def test_mesh_primitive_modes_report(shared_data: Path) -> None:
+    out = explodable(str(shared_data / "models" / "MeshPrimitiveModes.gltf"), "--json")
+    assert out.returncode == 0
+    doc = json.loads(out.stdout)
+    assert doc["primitives_before"]["tristrips"] == 1 and doc["primitives_before"]["trifans"] == 1
+    assert doc["triangles_after"] == 16
+
+
+def test_missing_and_broken_models_exit_2(tmp_path: Path) -> None:
+    out = explodable(str(tmp_path / "none.flt"), "--json")
+    assert out.returncode == 2 and "not found" in out.stderr and out.stdout == ""
+    bad = tmp_path / "bad.bam"
+    bad.write_bytes(b"\x00garbage")
+    out = explodable(str(bad), "--json")
+    assert out.returncode == 2 and "could not load" in out.stderr
+    assert "Traceback" not in out.stderr

@@ -124,8 +124,8 @@ def step_component(value: float, delta: float) -> float:
 class Material:
     """The puff's material (pfMtl): ambient and diffuse reflectance, alpha; texture blends (PFTE_BLEND)."""
 
-    ambient: RGB = (0.8, 0.8, 0.8)
-    diffuse: RGB = (1.0, 1.0, 1.0)
+    ambient: RGB = (0.7, 0.7, 0.7)
+    diffuse: RGB = (0.8, 0.8, 0.8)
     alpha: float = 0.6
     texture_only: bool = False  # the `o` key: the texture alone, no material or light
 
@@ -163,10 +163,10 @@ def sun_direction(quadrant: int, elevation_deg: float = 35.0) -> F32:
 class Light:
     """The infinite sun light (pfLight) and the light model (pfLModel, two-sided)."""
 
-    sun_ambient: RGB = (0.3, 0.3, 0.3)
+    sun_ambient: RGB = (0.2, 0.2, 0.2)
     sun_color: RGB = (1.0, 1.0, 0.9)
     quadrant: int = 3  # the thesis's example light comes from the south-west
-    model_ambient: RGB = (0.4, 0.4, 0.4)
+    model_ambient: RGB = (0.3, 0.3, 0.3)
     two_sided: bool = field(default=True)
 
     def stepped(self, what: str, channel: int, delta: float) -> Light:

@@ -16,7 +16,7 @@ from dynfx.clouds.atmosphere import Atmosphere
 SHEET_HALF_WIDTH_M = 120_000.0
 
 # The sheets are a few huge triangles: fixed-function fog, computed per vertex, would fog them
-# completely, so they are fogged per fragment here (the same p3d_Fog the puffs read).
+# completely, so they are fogged per fragment here, from the same inputs the puffs read.
 _SHEET_VERT = """
 #version 330
 uniform mat4 p3d_ModelViewProjectionMatrix;
@@ -30,7 +30,8 @@ void main() {
 """
 _SHEET_FRAG = """
 #version 330
-uniform struct p3d_FogParameters { vec4 color; float density; float start; float end; float scale; } p3d_Fog;
+uniform vec4 fog_color;
+uniform vec2 fog_range;  // start, end (metres from the eye)
 uniform vec4 sheet_color;
 uniform int fog_on;
 in vec3 pos_view;
@@ -38,12 +39,20 @@ out vec4 frag;
 void main() {
     vec4 c = sheet_color;
     if (fog_on == 1) {
-        float f = clamp((p3d_Fog.end - length(pos_view)) / max(p3d_Fog.end - p3d_Fog.start, 1e-3), 0.0, 1.0);
-        c.rgb = mix(p3d_Fog.color.rgb, c.rgb, f);
+        float f = clamp((fog_range.y - length(pos_view)) / max(fog_range.y - fog_range.x, 1e-3), 0.0, 1.0);
+        c.rgb = mix(fog_color.rgb, c.rgb, f);
     }
     frag = c;
 }
 """
+
+
+def default_fog_inputs(render: Any) -> None:
+    """Give ``render`` the fog shader inputs (fog off) unless an atmosphere has set them."""
+    if render.getShaderInput("fog_on").getValueType() == 0:  # M_invalid: not set yet
+        render.setShaderInput("fog_on", 0)
+        render.setShaderInput("fog_color", (0.0, 0.0, 0.0, 1.0))
+        render.setShaderInput("fog_range", (0.0, 1.0))
 
 
 def _base_of(app_or_base: Any) -> Any:
@@ -65,8 +74,12 @@ def apply_atmosphere(app_or_base: Any, atmosphere: Atmosphere, eye_altitude: flo
         render.setFog(fog)
     fog.setColor(*color)
     # near-zero visibility inside the layer: begin fogging at once; outside, keep near things clear
-    fog.setLinearRange(min(0.05 * vis, 200.0), vis)
+    start = min(0.05 * vis, 200.0)
+    fog.setLinearRange(start, vis)
+    # our shaders fog per fragment from these inputs (read every frame, unlike p3d_Fog)
     render.setShaderInput("fog_on", 1)
+    render.setShaderInput("fog_color", (*color, 1.0))
+    render.setShaderInput("fog_range", (start, vis))
     s = atmosphere.stratus
     # under or in the layer the sky is overcast: the background is the fog's colour
     overcast = s.shown and eye_altitude <= s.top + s.zone_above
@@ -87,8 +100,7 @@ class StratusNode:
 
         shader = Shader.make(Shader.SL_GLSL, _SHEET_VERT, _SHEET_FRAG)
         top = parent.getTop()
-        if top.getShaderInput("fog_on").getValueType() == 0:
-            top.setShaderInput("fog_on", 0)
+        default_fog_inputs(top)
         self.root = parent.attachNewNode("stratus")
         cm = CardMaker("sheet")
         w = SHEET_HALF_WIDTH_M

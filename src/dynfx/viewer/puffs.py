@@ -10,8 +10,8 @@ blending is a correct back-to-front composite between puffs. (Within one classic
 octagons cross each other; like the thesis's Performer puff, their fragments blend in strip order.)
 
 The shader computes the light exactly as :func:`dynfx.clouds.puff.shade` (fixed-function model,
-two-sided, PFTE_BLEND texture blend) and reads the scene's fog (set by
-:func:`dynfx.viewer.atmosphere.apply_atmosphere`) through Panda3D's ``p3d_Fog``.
+two-sided, PFTE_BLEND texture blend) and reads the scene's fog from the shader inputs that
+:func:`dynfx.viewer.atmosphere.apply_atmosphere` sets on ``render``.
 
 :class:`NodePerPuff` draws the same puffs the Performer way, one scene node per puff with
 fixed-function state; it is the benchmark's baseline.
@@ -76,7 +76,8 @@ _FRAG = """
 #version 330
 uniform sampler2D p3d_Texture0;
 uniform mat4 p3d_ModelViewMatrixInverse;
-uniform struct p3d_FogParameters { vec4 color; float density; float start; float end; float scale; } p3d_Fog;
+uniform vec4 fog_color;
+uniform vec2 fog_range;  // start, end (metres from the eye)
 uniform int sprite;
 uniform vec3 puff_ambient;
 uniform vec3 puff_diffuse;
@@ -115,8 +116,8 @@ void main() {
     }
     if (fog_on == 1) {
         float dist = length(pos_view);
-        float f = clamp((p3d_Fog.end - dist) / max(p3d_Fog.end - p3d_Fog.start, 1e-3), 0.0, 1.0);
-        c.rgb = mix(p3d_Fog.color.rgb, c.rgb, f);
+        float f = clamp((fog_range.y - dist) / max(fog_range.y - fog_range.x, 1e-3), 0.0, 1.0);
+        c.rgb = mix(fog_color.rgb, c.rgb, f);
     }
     if (c.a < 0.004) discard;
     frag = c;
@@ -188,6 +189,8 @@ class PuffField:
     ) -> None:
         from panda3d.core import OmniBoundingVolume, Shader, TransparencyAttrib
 
+        from dynfx.viewer.atmosphere import default_fog_inputs
+
         if form not in FORMS:
             raise ValueError(f"form must be one of {FORMS}, got {form!r}")
         self.form = form
@@ -210,8 +213,7 @@ class PuffField:
         self.count = 0
         self.order: npt.NDArray[np.intp] = np.zeros(0, dtype=np.intp)
         top = self.nodepath.getTop()
-        if top.getShaderInput("fog_on").getValueType() == 0:  # M_invalid: no atmosphere applied yet
-            top.setShaderInput("fog_on", 0)
+        default_fog_inputs(top)
         self.set_material(Material(), Light())
         self.nodepath.setInstanceCount(0)
 

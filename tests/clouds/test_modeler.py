@@ -145,7 +145,7 @@ def test_every_parameter_is_on_screen():
     for needle in (
         "puffs 1",
         "scale 10",
-        "ambient 0.8 0.8 0.8",
+        "ambient 0.7 0.7 0.7",
         "opacity 0.6",
         "quadrant III",
         "light model",
@@ -155,7 +155,7 @@ def test_every_parameter_is_on_screen():
         "fog 4000",
     ):
         assert needle in text, needle
-    assert d.material.diffuse == (1.0, 1.0, 1.0)
+    assert d.material.diffuse == (0.8, 0.8, 0.8)
 
 
 def test_every_appendix_sequence_exists():

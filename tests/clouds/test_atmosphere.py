@@ -153,3 +153,9 @@ def test_colour_steps():
     out = change_color(StratusLayer(shown=True, top_color=(0.9, 0.9, 0.9)), "top", 2, 0.1)
     assert out.top_color == (0.9, 0.9, 1.0)
     assert change_color(out, "top", 2, 0.1).top_color == (0.9, 0.9, 1.0)
+
+
+def test_a_layer_down_in_the_fog_still_closes_the_view():
+    a = Atmosphere(fog_top=400, stratus=StratusLayer(shown=True, bottom=100, top=300))
+    assert a.visibility(200) == a.stratus.visibility
+    assert a.visibility(20) < a.fog_visibility * 1.5  # under the layer, the ground fog limits

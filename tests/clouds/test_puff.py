@@ -66,7 +66,10 @@ def test_steps_are_tenths_and_clamped():
         v = step_component(v, 0.1)
     assert v == 0.7  # no float drift
     m = Material().stepped("ambient", 0, 0.1)
-    assert m.ambient[0] == pytest.approx(Material().ambient[0] + 0.1) and m.ambient[1:] == Material().ambient[1:]
+    assert (
+        m.ambient[0] == pytest.approx(Material().ambient[0] + 0.1)
+        and m.ambient[1:] == Material().ambient[1:]
+    )
 
 
 def test_quadrants_cycle_both_ways():

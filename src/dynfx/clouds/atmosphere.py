@@ -167,14 +167,18 @@ class Atmosphere:
     stratus: StratusLayer = StratusLayer()
 
     def visibility(self, altitude: float) -> float:
-        """The visibility range (metres) for an eye at ``altitude`` metres."""
+        """The visibility range (metres) for an eye at ``altitude`` metres.
+
+        The nearer of two limits: the ground fog's (thinning up to ``fog_top``) and the cloud
+        layer's (general visibility below it, near zero inside, clear sky above).
+        """
         h = float(altitude)
+        fog = math.inf
         if h < self.fog_top:
-            return _smooth_log(
-                self.fog_visibility,
-                self.general_visibility,
-                h / self.fog_top if self.fog_top > 0 else 1.0,
-            )
+            fog = _smooth_log(self.fog_visibility, self.general_visibility, h / self.fog_top)
+        return min(fog, self._layer_visibility(h))
+
+    def _layer_visibility(self, h: float) -> float:
         s = self.stratus
         if not s.shown:
             return self.general_visibility

@@ -1,0 +1,116 @@
+"""The instanced puff renderer: back-to-front order, instance data, both forms drawn, lit, fogged."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+pytestmark = pytest.mark.gl
+
+SCRIPT = textwrap.dedent(
+    """
+    import json, sys
+    from pathlib import Path
+    import numpy as np
+    from panda3d.core import loadPrcFileData, PNMImage
+    loadPrcFileData("", "window-type offscreen\\nload-display p3headlessgl\\nwin-size 160 120\\n"
+                    "audio-library-name null\\nframebuffer-alpha false\\nnotify-level error")
+    from direct.showbase.ShowBase import ShowBase
+    base = ShowBase()
+    base.setBackgroundColor(0, 0, 1, 1)
+    from dynfx.clouds.atmosphere import Atmosphere, StratusLayer
+    from dynfx.clouds.puff import Light, Material
+    from dynfx.viewer.atmosphere import apply_atmosphere
+    from dynfx.viewer.puffs import NodePerPuff, PuffField
+
+    out = {}
+    base.camLens.setFov(60)
+    base.camLens.setNearFar(0.5, 10000)
+    base.camera.setPos(0, 0, 0)
+
+    def shot():
+        base.graphicsEngine.renderFrame()
+        base.graphicsEngine.renderFrame()
+        img = PNMImage()
+        base.win.getScreenshot(img)
+        return [list(img.getXel(x, y)) for (x, y) in ((80, 60), (5, 5), (40, 60))]
+
+    white = Material(ambient=(1, 1, 1), diffuse=(1, 1, 1), alpha=1.0)
+    for form in ("sprite", "classic"):
+        f = PuffField(base.render, 2, form=form)
+        centres = np.array([[0, 50, 0], [0, 150, 0], [30, 100, 0], [0, 20, 0]], np.float32)
+        f.update(centres, [5, 5, 5, 5], white, Light())
+        data = np.frombuffer(bytes(f._buffer.getRamImage()), np.float32).reshape(-1, 4)[:4]
+        out[form] = {"order": f.order.tolist(), "data": data.tolist(), "count": f.count,
+                     "triangles": f.triangle_count, "px": shot()}
+        f.update(centres[:1], [5], Material(alpha=0.0), Light())
+        out[form]["px_clear"] = shot()
+        f.remove()
+
+    f = PuffField(base.render, 4, form="sprite")
+    f.update(np.array([[0, 60, 0]], np.float32), [10], white, Light())
+    atm = Atmosphere(stratus=StratusLayer(shown=True, bottom=-100, top=100, bottom_color=(1, 0, 0), top_color=(1, 0, 0)))
+    out["visibility"] = apply_atmosphere(base, atm, 0.0)
+    out["fogged"] = shot()
+    f.remove()
+
+    n = NodePerPuff(base.render)
+    n.update(np.array([[0, 50, 0], [5, 80, 0]]), [5, 5])
+    base.render.clearFog()
+    base.render.setShaderInput("fog_on", 0)
+    out["nodes"] = {"children": n.root.findAllMatches("dcs-*").getNumPaths(), "triangles": n.triangle_count, "px": shot()}
+    Path(sys.argv[1]).write_text(json.dumps(out))
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def probe(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("puffs") / "probe.json"
+    r = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(out)], capture_output=True, text=True, timeout=180
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    return json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("form", ["sprite", "classic"])
+def test_instances_uploaded_far_to_near(probe, form):
+    p = probe[form]
+    assert p["order"] == [1, 2, 0, 3]  # distances 150, 104, 50, 20 from the eye at the origin
+    ys = [row[1] for row in p["data"]]
+    assert ys == [150, 100, 50, 20]
+    assert all(row[3] == 5 for row in p["data"])
+    assert p["count"] == 4  # the buffer grew past its capacity of 2
+
+
+@pytest.mark.parametrize(("form", "tris"), [("sprite", 2), ("classic", 18)])
+def test_triangle_count_per_form(probe, form, tris):
+    assert probe[form]["triangles"] == 4 * tris
+
+
+@pytest.mark.parametrize("form", ["sprite", "classic"])
+def test_both_forms_draw_lit_white_puffs_where_they_are(probe, form):
+    centre, corner, left = probe[form]["px"]
+    assert (
+        min(centre) > 0.5 and centre[2] - centre[0] < 0.5
+    )  # white-ish puff over the blue background
+    assert corner == [0.0, 0.0, 1.0]  # nothing drawn far from the puffs
+    clear_centre = probe[form]["px_clear"][0]
+    assert clear_centre == [0.0, 0.0, 1.0]  # alpha 0: the puff vanishes
+
+
+def test_fog_inside_the_layer_hides_the_puff(probe):
+    assert probe["visibility"] == pytest.approx(15.0)
+    centre = probe["fogged"][0]
+    assert centre == pytest.approx([1.0, 0.0, 0.0], abs=0.02)  # fully fog-coloured at 60 m
+
+
+def test_node_per_puff_baseline_draws_one_node_per_puff(probe):
+    n = probe["nodes"]
+    assert n["children"] == 2 and n["triangles"] == 36
+    assert min(n["px"][0]) > 0.4

@@ -247,3 +247,9 @@ def test_encode_bad_json_exit_2_and_leaves_output_alone(
         err = capsys.readouterr().err
         assert rc == 2 and err.count("\n") == 1 and expected in err, err
         assert out.read_bytes() == b"precious"
+
+
+def test_dissector_prints_the_lua_path(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["pdu", "dissector"]) == 0
+    path = Path(capsys.readouterr().out.strip())
+    assert path.name == "dynfx_de.lua" and 'Proto("dynfx_de"' in path.read_text()

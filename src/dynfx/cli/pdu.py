@@ -58,11 +58,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     e.add_argument("-o", "--output", metavar="PATH", help="output file (default: stdout)")
     e.add_argument("--port", type=int, default=3000, help="UDP port of pcap frames (default 3000)")
+    sub.add_parser(
+        "dissector",
+        help="print the path of the Wireshark Lua dissector for PDU types 230-235 "
+        "(tshark -X lua_script:PATH)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     if args.action == "decode":
         return _decode(args)
+    if args.action == "dissector":
+        print(Path(__file__).resolve().parents[1] / "dis" / "wireshark" / "dynfx_de.lua")
+        return 0
     return _encode(args)
 
 

@@ -69,7 +69,7 @@ VIEWS: dict[str, View] = {
         "cells 0|1 and 1|2 (speed changes)", (3000.0, 0.0, 1000.0), (3000.0, 4500.0, 2400.0)
     ),
 }
-AERIAL = _look("aerial view of the whole world", (5000.0, -6000.0, 17000.0), (5000.0, 5000.0, 0.0))
+AERIAL = _look("aerial view of the whole world", (5000.0, -3500.0, 12500.0), (5000.0, 5000.0, 0.0))
 START = _look("in the world", (5000.0, 0.0, 1200.0), (5000.0, 5000.0, 2200.0))
 EYE_LIMITS = ((0.0, 10_000.0), (0.0, 10_000.0), (3.0, 8000.0))
 """The eye's limits in the world (appendix B), lifted by the aerial view."""

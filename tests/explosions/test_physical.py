@@ -13,6 +13,7 @@ import numpy as np
 from dynfx.explosions.form import ExplodableForm, GeoSet, Primitive, convert
 from dynfx.explosions.physical import (
     EventId,
+    ExplosionBatch,
     FragmentState,
     PhysicalParams,
     advance_to,
@@ -58,7 +59,7 @@ def run_at_frame_rate(form: ExplodableForm, rate: float, until: float) -> Fragme
 def test_same_fragments_at_30_60_and_144_frames_per_second() -> None:
     form = grid_form()
     states = [run_at_frame_rate(form, r, 1.5) for r in (30.0, 60.0, 144.0)]
-    assert states[0].step == 360  # 1.5 s at 240 steps/s
+    assert states[0].step == round(1.5 * PhysicalParams().step_hz)
     assert len({digest(s) for s in states}) == 1
     assert states[0].num_moving > 0  # still flying: the check is not trivially of resting debris
 
@@ -156,7 +157,7 @@ def test_an_explosion_started_later_is_the_same_explosion() -> None:
     p = PhysicalParams()
     a = advance_to(p, detonate(form, (0, -1, 1), EVENT, p, time=0.0), 1.0)
     b = detonate(form, (0, -1, 1), EVENT, p, time=2.5)
-    assert b.start_step == 600
+    assert b.start_step == round(2.5 * p.step_hz)
     b = advance_to(p, b, 3.5)
     assert digest(a) == digest(b)
 
@@ -171,3 +172,27 @@ def test_many_explosions_at_once_are_independent() -> None:
     alone = advance_to(p, detonate(form, (0, -1, 1), ids[3], p), 1.0)
     assert digest(together[3]) == digest(alone)
     assert len({digest(s) for s in together}) == 5
+
+
+def test_a_batch_steps_each_explosion_bit_for_bit_as_alone() -> None:
+    form = grid_form(5)
+    p = PhysicalParams()
+    batch = ExplosionBatch(p)
+    starts = [0.0, 0.25, 0.5, 1.0]
+    handles = [
+        batch.add(detonate(form, (0, -1, 1), EventId(1, 1, k), p, time=t0))
+        for k, t0 in enumerate(starts)
+    ]
+    for t in np.arange(1, 61) / 30:  # two seconds at 30 frames/s
+        batch.advance_to(float(t))
+    for k, (h, t0) in enumerate(zip(handles, starts, strict=True)):
+        alone = advance_to(p, detonate(form, (0, -1, 1), EventId(1, 1, k), p, time=t0), 2.0)
+        got = batch.state(h)
+        assert got.step == alone.step
+        assert digest(got) == digest(alone)
+    assert batch.num_fragments == 4 * form.num_fragments
+    # an explosion joining late catches up to the batch's time
+    late = detonate(form, (0, -1, 1), EventId(1, 1, 9), p, time=0.5)
+    h = batch.add(late)
+    alone = advance_to(p, late, 2.0)
+    assert digest(batch.state(h)) == digest(alone)

@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -195,6 +196,18 @@ class PolygonSet:
     def __len__(self) -> int:
         return int(self.positions.shape[0])
 
+    @cached_property
+    def rest_centres(self) -> F64:
+        """(n, 3) each polygon's centre (the mean of its corners)."""
+        return corner_mean(self.positions)
+
+    @cached_property
+    def local_corners(self) -> F64:
+        """(3, n, k) corners relative to their polygon's centre, one contiguous block per axis
+        (what motion needs every frame, computed once)."""
+        local = self.positions - self.rest_centres[:, None, :]
+        return np.ascontiguousarray(np.moveaxis(local, 2, 0))
+
 
 @dataclass(frozen=True)
 class ConversionReport:
@@ -257,7 +270,7 @@ class ExplodableForm:
         """(n, 3) each fragment's centre (the mean of its corners)."""
         if not self.sets:
             return np.zeros((0, 3))
-        return np.concatenate([corner_mean(s.positions) for s in self.sets])
+        return np.concatenate([s.rest_centres for s in self.sets])
 
     def normals(self) -> F64:
         """(n, 3) each fragment's unit normal."""

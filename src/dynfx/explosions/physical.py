@@ -93,7 +93,7 @@ def uniforms(seed: int, n: int, k: int) -> F64:
 class PhysicalParams:
     """Constants of the physical motion model (SI units)."""
 
-    step_hz: int = 240  # fixed internal step
+    step_hz: int = 120  # fixed internal step
     charge_kg: float = 5.0  # W, TNT equivalent
     impulse_coefficient: float = 250.0  # C in i = C W^(2/3) / R, Pa s m / kg^(2/3)
     min_scaled_distance: float = 0.5  # Z_min, m / kg^(1/3)
@@ -147,6 +147,7 @@ class FragmentState:
     normals: F64
     free: B
     resting: B
+    spin_steps: F64
 
     @property
     def time(self) -> float:
@@ -221,6 +222,7 @@ def detonate(
         normals=normals,
         free=free,
         resting=~free,
+        spin_steps=small_rotation(spins * (0.5 / p.step_hz)),
     )
 
 
@@ -238,56 +240,108 @@ def _radii(form: ExplodableForm) -> F64:
     return np.maximum(r, 1e-3)
 
 
-def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
-    """Advance by one internal step ``1 / step_hz`` (pure: returns a new state)."""
-    p = params
+def _flight(
+    p: PhysicalParams,
+    x: F64,
+    v: F64,
+    spins: F64,
+    spin_steps: F64,
+    q: F64,
+    normals: F64,
+    ground: F64 | float,
+    expired: B | bool,
+) -> tuple[F64, F64, F64, F64, F64, B]:
+    """One internal step of moving fragments (arrays of the moving ones only; updated in place
+    where that is safe). Returns centres, velocities, spins, spin steps, orientations and which
+    fragments came to rest. Element-wise arithmetic only: the same bits wherever it runs, alone or
+    in a batch."""
     h = 1.0 / p.step_hz
-    moving = ~state.resting
-    if not moving.any():
-        return replace(state, step=state.step + 1)
-    v = state.velocities
-    speed = np.sqrt(dot3(v, v))
     drag = p.air_density * p.drag_coefficient / (2.0 * p.areal_density)
-    accel = -drag * speed[:, None] * v
-    accel[:, 2] -= p.gravity
-    v = v + accel * h
-    x = state.centres + v * h
-    q = qmul(small_rotation(state.spins * (0.5 * h)), state.orientations)
-    spins = state.spins
-
-    ground = moving & (x[:, 2] < state.ground_z)
-    stop = np.zeros_like(ground)
-    if ground.any():
-        x[ground, 2] = state.ground_z
-        vz = v[ground, 2]
-        v[ground, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
-        v[ground, 0:2] *= 1.0 - p.ground_friction
+    speed = np.sqrt(dot3(v, v))
+    v = v - (drag * h) * speed[:, None] * v
+    v[:, 2] -= p.gravity * h
+    x = x + v * h
+    q = qmul(spin_steps, q)
+    ground_arr = np.broadcast_to(np.asarray(ground, dtype=np.float64), (len(x),))
+    on_ground = x[:, 2] < ground_arr
+    stop = np.zeros(len(x), dtype=bool)
+    if on_ground.any():
+        g = on_ground
+        x[g, 2] = ground_arr[g]
+        vz = v[g, 2]
+        v[g, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
+        v[g, 0:2] *= 1.0 - p.ground_friction
         spins = spins.copy()
-        spins[ground] *= 0.5
-        vg = v[ground]
-        stop[ground] = np.sqrt(dot3(vg, vg)) < p.rest_speed
-    if state.step + 1 >= p.lifetime * p.step_hz:  # the end of the explosion: all is rubble
-        stop = moving.copy()
-    resting = state.resting
+        spins[g] *= 0.5
+        spin_steps = spin_steps.copy()
+        spin_steps[g] = small_rotation(spins[g] * (0.5 * h))
+        vg = v[g]
+        stop[g] = np.sqrt(dot3(vg, vg)) < p.rest_speed
+    stop |= np.broadcast_to(np.asarray(expired), (len(x),))  # the end: all is rubble
     if stop.any():
-        resting = resting | stop
-        q[stop] = _lie_flat(q[stop], state.normals[stop])
-        x[stop, 2] = state.ground_z + p.rest_height
+        q[stop] = _lie_flat(q[stop], normals[stop])
+        x[stop, 2] = ground_arr[stop] + p.rest_height
         v[stop] = 0.0
         spins = spins.copy()
         spins[stop] = 0.0
-    # fragments at rest keep everything they had
-    keep = ~moving
-    x[keep] = state.centres[keep]
-    v[keep] = state.velocities[keep]
-    q[keep] = state.orientations[keep]
+        spin_steps = spin_steps.copy()
+        spin_steps[stop] = identity(int(stop.sum()))
+    return x, v, spins, spin_steps, qnormalise(q), stop
+
+
+def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
+    """Advance by one internal step ``1 / step_hz`` (pure: returns a new state)."""
+    p = params
+    idx = np.flatnonzero(~state.resting)
+    if idx.size == 0:
+        return replace(state, step=state.step + 1)
+    expired = state.step + 1 >= p.lifetime * p.step_hz
+    if idx.size == len(state.resting):  # all in flight: no gathering and scattering
+        x, v, w, dq, q, stop = _flight(
+            p,
+            state.centres,
+            state.velocities,
+            state.spins,
+            state.spin_steps,
+            state.orientations,
+            state.normals,
+            state.ground_z,
+            expired,
+        )
+        return replace(
+            state,
+            step=state.step + 1,
+            centres=x,
+            velocities=v,
+            spins=w,
+            spin_steps=dq,
+            orientations=q,
+            resting=stop,
+        )
+    x, v, w, dq, q, stop = _flight(
+        p,
+        state.centres[idx],
+        state.velocities[idx],
+        state.spins[idx],
+        state.spin_steps[idx],
+        state.orientations[idx],
+        state.normals[idx],
+        state.ground_z,
+        expired,
+    )
+    centres, velocities = state.centres.copy(), state.velocities.copy()
+    spins, spin_steps = state.spins.copy(), state.spin_steps.copy()
+    orientations, resting = state.orientations.copy(), state.resting.copy()
+    centres[idx], velocities[idx], spins[idx], spin_steps[idx] = x, v, w, dq
+    orientations[idx], resting[idx] = q, stop
     return replace(
         state,
         step=state.step + 1,
-        centres=x,
-        velocities=v,
+        centres=centres,
+        velocities=velocities,
         spins=spins,
-        orientations=qnormalise(q),
+        spin_steps=spin_steps,
+        orientations=orientations,
         resting=resting,
     )
 
@@ -314,6 +368,120 @@ def advance(params: PhysicalParams, state: FragmentState, steps: int) -> Fragmen
     return state
 
 
+class ExplosionBatch:
+    """Many explosions' fragments in one set of arrays, stepped together on the global step grid.
+
+    The exercise and the harness run any number of explosions at once; stepping them as one set
+    of arrays costs one pass of numpy calls per internal step instead of one per explosion. Each
+    explosion's fragments come out bit for bit as if it had been stepped alone (the step is
+    element-wise), and an explosion added before its detonation time waits for it.
+    """
+
+    def __init__(self, params: PhysicalParams | None = None) -> None:
+        self.params = params or PhysicalParams()
+        self.global_step: int | None = None
+        self._slices: list[slice] = []
+        self._meta: list[FragmentState] = []
+        n0 = np.zeros((0, 3))
+        self.centres, self.velocities, self.spins, self.normals = n0, n0, n0, n0
+        self.spin_steps, self.orientations = np.zeros((0, 4)), np.zeros((0, 4))
+        self.resting = np.zeros(0, dtype=bool)
+        self.free = np.zeros(0, dtype=bool)
+        self.ground = np.zeros(0)
+        self.start = np.zeros(0, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self._meta)
+
+    @property
+    def num_fragments(self) -> int:
+        return len(self.centres)
+
+    @property
+    def num_moving(self) -> int:
+        return int((~self.resting).sum())
+
+    def add(self, state: FragmentState) -> int:
+        """Add one explosion; returns its handle for :meth:`state`."""
+        if state.step_hz != self.params.step_hz:
+            raise ValueError(
+                f"state made at {state.step_hz} steps/s, batch runs {self.params.step_hz}"
+            )
+        at = state.start_step + state.step
+        if self.global_step is None:
+            self.global_step = at
+        while state.step > 0 and at < self.global_step:  # catch up alone
+            state = step(self.params, state)
+            at += 1
+        if state.step > 0 and at > self.global_step:
+            self.advance_steps(at - self.global_step)
+        if state.step == 0 and state.start_step < self.global_step:
+            state = advance(self.params, state, self.global_step - state.start_step)
+        n0 = len(self.centres)
+        self._slices.append(slice(n0, n0 + len(state.centres)))
+        self._meta.append(state)
+        cat = np.concatenate
+        self.centres = cat([self.centres, state.centres])
+        self.velocities = cat([self.velocities, state.velocities])
+        self.spins = cat([self.spins, state.spins])
+        self.spin_steps = cat([self.spin_steps, state.spin_steps])
+        self.orientations = cat([self.orientations, state.orientations])
+        self.normals = cat([self.normals, state.normals])
+        self.resting = cat([self.resting, state.resting])
+        self.free = cat([self.free, state.free])
+        self.ground = cat([self.ground, np.full(len(state.centres), state.ground_z)])
+        self.start = cat([self.start, np.full(len(state.centres), state.start_step, np.int64)])
+        return len(self._meta) - 1
+
+    def advance_to(self, t: float) -> None:
+        """Take every internal step due by simulation time ``t``."""
+        if self.global_step is None:
+            return
+        self.advance_steps(step_index(t, self.params.step_hz) - self.global_step)
+
+    def advance_steps(self, steps: int) -> None:
+        p = self.params
+        for _ in range(max(0, steps)):
+            assert self.global_step is not None
+            g = self.global_step + 1
+            idx = np.flatnonzero(~self.resting & (self.start < g))
+            if idx.size:
+                expired = (g - self.start[idx]) >= p.lifetime * p.step_hz
+                x, v, w, dq, q, stop = _flight(
+                    p,
+                    self.centres[idx],
+                    self.velocities[idx],
+                    self.spins[idx],
+                    self.spin_steps[idx],
+                    self.orientations[idx],
+                    self.normals[idx],
+                    self.ground[idx],
+                    expired,
+                )
+                self.centres[idx], self.velocities[idx], self.spins[idx] = x, v, w
+                self.spin_steps[idx], self.orientations[idx] = dq, q
+                self.resting[idx] = stop
+            self.global_step = g
+
+    def state(self, handle: int) -> FragmentState:
+        """One explosion's state now (copies)."""
+        sl, meta = self._slices[handle], self._meta[handle]
+        assert self.global_step is not None
+        return replace(
+            meta,
+            step=max(0, self.global_step - meta.start_step),
+            centres=self.centres[sl].copy(),
+            velocities=self.velocities[sl].copy(),
+            spins=self.spins[sl].copy(),
+            spin_steps=self.spin_steps[sl].copy(),
+            orientations=self.orientations[sl].copy(),
+            resting=self.resting[sl].copy(),
+        )
+
+    def settled(self, handle: int) -> bool:
+        return bool(self.resting[self._slices[handle]].all())
+
+
 def rubble(state: FragmentState) -> tuple[F64, float]:
     """Where the debris lies for a hand-over as a destructible entity: the mean position of the
     freed fragments and the radius of the circle (about that point, horizontally) holding them."""
@@ -327,6 +495,7 @@ def rubble(state: FragmentState) -> tuple[F64, float]:
 
 __all__ = [
     "EventId",
+    "ExplosionBatch",
     "FragmentState",
     "PhysicalParams",
     "advance",

@@ -16,7 +16,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from dynfx.explosions.form import ExplodableForm, corner_mean
+from dynfx.explosions.form import ExplodableForm
 
 F64 = NDArray[np.float64]
 
@@ -70,22 +70,21 @@ def normalise3(v: F64, fallback: F64 | None = None) -> F64:
 
 def qmul(a: F64, b: F64) -> F64:
     """Hamilton product ``a * b`` of (n, 4) quaternions (``b`` is applied first)."""
-    aw, ax, ay, az = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
-    bw, bx, by, bz = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=1,
-    )
+    aw, ax, ay, az = np.ascontiguousarray(a.T)  # contiguous rows: 4x faster than column views
+    bw, bx, by, bz = np.ascontiguousarray(b.T)
+    out = np.empty((4, len(a)))
+    out[0] = aw * bw - ax * bx - ay * by - az * bz
+    out[1] = aw * bx + ax * bw + ay * bz - az * by
+    out[2] = aw * by - ax * bz + ay * bw + az * bx
+    out[3] = aw * bz + ax * by - ay * bx + az * bw
+    return out.T
 
 
 def qnormalise(q: F64) -> F64:
-    length = np.sqrt(q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1] + q[:, 2] * q[:, 2] + q[:, 3] * q[:, 3])
-    return q / length[:, None]
+    w, x, y, z = np.ascontiguousarray(q.T)
+    length = np.sqrt(w * w + x * x + y * y + z * z)
+    result: F64 = q / length[:, None]
+    return result
 
 
 def rotate(q: F64, v: F64) -> F64:
@@ -158,6 +157,39 @@ def perpendicular(v: F64) -> F64:
     return normalise3(cross3(v, e))
 
 
+def matrices(q: F64) -> F64:
+    """(n, 3, 3) rotation matrices of unit quaternions (n, 4)."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    m = np.empty((len(q), 3, 3))
+    m[:, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    m[:, 0, 1] = 2.0 * (x * y - z * w)
+    m[:, 0, 2] = 2.0 * (x * z + y * w)
+    m[:, 1, 0] = 2.0 * (x * y + z * w)
+    m[:, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    m[:, 1, 2] = 2.0 * (y * z - x * w)
+    m[:, 2, 0] = 2.0 * (x * z - y * w)
+    m[:, 2, 1] = 2.0 * (y * z + x * w)
+    m[:, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return m
+
+
+def place(centres: F64, q: F64, local: F64) -> F64:
+    """Corners (n, k, 3): ``local`` (3, n, k) corner offsets turned by ``q`` and moved to
+    ``centres`` (each product written out, summed in a fixed order)."""
+    w, x, y, z = np.ascontiguousarray(q.T)
+    cx, cy, cz = np.ascontiguousarray(centres.T)
+    lx, ly, lz = local
+    rows = (
+        (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w), cx),
+        (2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w), cy),
+        (2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y), cz),
+    )
+    out = np.empty((lx.shape[0], lx.shape[1], 3))
+    for r, (m0, m1, m2, c) in enumerate(rows):
+        out[..., r] = m0[:, None] * lx + m1[:, None] * ly + m2[:, None] * lz + c[:, None]
+    return out
+
+
 def fragment_vertices(form: ExplodableForm, pose: Pose) -> list[F64]:
     """Each polygon set's corners (n_j, k_j, 3) placed by ``pose``.
 
@@ -168,9 +200,7 @@ def fragment_vertices(form: ExplodableForm, pose: Pose) -> list[F64]:
     offsets = form.offsets
     for j, s in enumerate(form.sets):
         sl = slice(int(offsets[j]), int(offsets[j + 1]))
-        rest_centre = corner_mean(s.positions)
-        local = s.positions - rest_centre[:, None, :]
-        out.append(pose.centres[sl][:, None, :] + rotate(pose.orientations[sl], local))
+        out.append(place(pose.centres[sl], pose.orientations[sl], s.local_corners))
     return out
 
 

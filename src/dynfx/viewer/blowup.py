@@ -18,9 +18,9 @@ import numpy as np
 from dynfx.explosions.form import ExplodableForm
 from dynfx.explosions.physical import (
     EventId,
+    ExplosionBatch,
     FragmentState,
     PhysicalParams,
-    advance_to,
     detonate,
 )
 from dynfx.explosions.pick import MAX_RANGE, ray_hit
@@ -45,6 +45,7 @@ class Target:
     node: Any = None
     explosion: FragmentState | ThesisState | None = None
     event: EventId | None = None
+    handle: int | None = None  # in the tool's explosion batch (physical motion)
     hit_time: float = 0.0
     dirty: bool = False
     log: list[str] = field(default_factory=list)
@@ -71,6 +72,7 @@ class BlowupTool(Tool):
         self.dump_fragments = dump_fragments
         self.site, self.application = site, application
         self.physical = PhysicalParams()
+        self.batch = ExplosionBatch(self.physical)
         self.thesis = ThesisParams()
         self.eye = np.zeros(3)
         self.heading = 0.0  # degrees, 0 = +y, positive turns right
@@ -208,24 +210,24 @@ class BlowupTool(Tool):
             target.explosion = thesis_start(target.form, local, self.thesis)
         else:
             target.event = EventId(self.site, self.application, self.shots)
-            target.explosion = detonate(
-                target.form, local, target.event, self.physical, time=self.t
-            )
+            state = detonate(target.form, local, target.event, self.physical, time=self.t)
+            target.handle = self.batch.add(state)
+            target.explosion = state
         target.dirty = True
 
     # ----- frame phases -----------------------------------------------------------------------
     def simulate(self, t: float, dt: float) -> None:
         self.t = t
+        self.batch.advance_to(t)  # every physical explosion at once
         for target in self.targets:
             e = target.explosion
             if isinstance(e, ThesisState):
                 if not e.finished:
                     target.explosion = thesis_step(self.thesis, e, dt)
                     target.dirty = True
-            elif isinstance(e, FragmentState) and not e.settled:
-                new = advance_to(self.physical, e, t)
-                target.dirty = new is not e
-                target.explosion = new
+            elif isinstance(e, FragmentState) and target.handle is not None and not e.settled:
+                target.explosion = self.batch.state(target.handle)
+                target.dirty = True
 
     def sync(self) -> None:
         for target in self.targets:

@@ -65,3 +65,27 @@ def test_lift_grows_through_the_convergent_layer_and_vanishes_at_the_ground() ->
     assert w[0] == 0.0
     assert np.all(np.diff(w[:4]) > 0)
     assert w[3] == pytest.approx(w[4])
+
+
+def test_fast_wind_equals_the_general_convergence_formula() -> None:
+    from dynfx.winds.convergence import vertical_motion
+
+    f = CellField()
+    rng = np.random.default_rng(0)
+    pts = np.column_stack(
+        [
+            rng.uniform(-500, 10_500, 5000),
+            rng.uniform(-500, 10_500, 5000),
+            rng.uniform(0, 4000, 5000),
+        ]
+    )
+    # points exactly on and half a footprint from boundaries too
+    edges = np.array(
+        [[6000.0, 2500, 800], [5500, 2500, 800], [6500, 2500, 800], [4000, 5000, 300], [0, 0, 0]]
+    )
+    pts = np.vstack([pts, edges])
+    w = f.wind_at(pts, 0.0)
+    assert w[:, :2] == pytest.approx(f.horizontal_at(pts, 0.0), abs=1e-12)
+    assert w[:, 2] == pytest.approx(
+        vertical_motion(f.horizontal_at, pts, 0.0, f.convergence), abs=1e-12
+    )

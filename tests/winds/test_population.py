@@ -177,3 +177,17 @@ def test_bad_parameters_are_refused() -> None:
         MotionParams(spawn_z=(1000.0, 5000.0))
     with pytest.raises(ValueError):
         step(MotionParams(), initial_state(MotionParams(), 1), 0.0)
+
+
+def test_pack_puffs_orders_clouds_back_to_front_with_their_puffs() -> None:
+    from dynfx.winds.population import pack_puffs
+
+    pos = np.array([[0.0, 0, 0], [100, 0, 0], [50, 0, 0]])
+    offs = default_cloud(5.0)
+    sizes = np.arange(1.0, 6.0)
+    out = pack_puffs(pos, offs, sizes, np.array([0.0, 0, 0]))
+    assert out.shape == (15, 4) and out.dtype == np.float32
+    for slot, cloud in enumerate([1, 2, 0]):  # far to near
+        rows = out[slot * 5 : (slot + 1) * 5]
+        assert rows[:, :3] == pytest.approx(pos[cloud] + offs)
+        assert rows[:, 3].tolist() == sizes.tolist()

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from dynfx.winds.convergence import Convergence, vertical_motion
 from dynfx.winds.field import FloatArray, IntArray, World
@@ -84,12 +85,21 @@ class CellField:
         """``(3,)`` horizontal wind of ``cell`` (w = 0)."""
         return np.array([self._uv[cell, 0], self._uv[cell, 1], 0.0])
 
+    def _column(self, x: FloatArray) -> npt.NDArray[np.intp]:
+        col = (x - self.world.x_min) * (1.0 / self.cell_width)
+        # clip below the last column's upper edge, then truncate: floor for non-negative values
+        np.clip(col, 0.0, self.columns - 1e-9, out=col)
+        return col.astype(np.intp)
+
+    def _row(self, y: FloatArray) -> npt.NDArray[np.intp]:
+        row = (y - self.world.y_min) * (1.0 / self.cell_depth)
+        np.clip(row, 0.0, self.rows - 1e-9, out=row)
+        return row.astype(np.intp)
+
     def _nearest_cell(self, xyz: FloatArray) -> IntArray:
-        col = np.floor((xyz[:, 0] - self.world.x_min) / self.cell_width)
-        row = np.floor((xyz[:, 1] - self.world.y_min) / self.cell_depth)
-        col = np.clip(col, 0, self.columns - 1)
-        row = np.clip(row, 0, self.rows - 1)
-        out: IntArray = (col + self.columns * row).astype(np.int32)
+        out: IntArray = (self._column(xyz[:, 0]) + self.columns * self._row(xyz[:, 1])).astype(
+            np.int32
+        )
         return out
 
     def horizontal_at(self, xyz: FloatArray, t: float) -> FloatArray:
@@ -98,9 +108,24 @@ class CellField:
         return out
 
     def wind_at(self, xyz: FloatArray, t: float) -> FloatArray:
+        # The same as horizontal_at + convergence.vertical_motion (tests hold them equal), with
+        # the probes' cells found per axis: a point's X neighbours share its row, its Y neighbours
+        # its column, so six 1-D lookups replace four full ones (the step's hot path).
+        x, y = xyz[:, 0], xyz[:, 1]
+        h = 0.5 * self.convergence.length
+        c = self.columns
+        col, row = self._column(x), self._row(y) * c
+        u, v = self._uv[:, 0], self._uv[:, 1]
         out = np.empty((xyz.shape[0], 3), dtype=np.float64)
-        out[:, :2] = self.horizontal_at(xyz, t)
-        out[:, 2] = vertical_motion(self.horizontal_at, xyz, t, self.convergence)
+        here = col + row
+        out[:, 0] = u[here]
+        out[:, 1] = v[here]
+        east = self._column(x + h) + row
+        west = self._column(x - h) + row
+        north = col + self._row(y + h) * c
+        south = col + self._row(y - h) * c
+        div = (u[east] - u[west] + v[north] - v[south]) * (1.0 / self.convergence.length)
+        out[:, 2] = -div * np.clip(xyz[:, 2], 0.0, self.convergence.depth)
         return out
 
     def cell_at(self, xyz: FloatArray) -> IntArray:

@@ -298,3 +298,33 @@ def blend_order(position: FloatArray, eye: FloatArray) -> IntArray:
     dist2 = np.einsum("ij,ij->i", d, d)
     out: IntArray = np.argsort(dist2)[::-1].astype(np.int32)
     return out
+
+
+def pack_puffs(
+    position: FloatArray,
+    offsets: FloatArray,
+    sizes: FloatArray,
+    eye: FloatArray,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """Every puff as ``(x, y, z, size)`` float32 rows, clouds far to near, ready for an instance buffer.
+
+    position : (m, 3) middle puffs; offsets : (p, 3) and sizes : (p,) one cloud's puffs; eye : (3,).
+    Clouds are ordered back to front (:func:`blend_order`); a cloud's puffs keep the design's
+    order, which blends correctly between clouds that do not interpenetrate and costs one sort of
+    ``m`` keys instead of ``m * p``. ``out`` ``(m * p, 4)`` float32 is filled in place when given.
+    """
+    m, p = position.shape[0], offsets.shape[0]
+    if out is None:
+        out = np.empty((m * p, 4), dtype=np.float32)
+    order = blend_order(position, eye)
+    ordered = np.take(position, order, axis=0).astype(np.float32)
+    rows = out.reshape(m, p, 4)
+    block = np.empty((1, p, 4), dtype=np.float32)
+    block[0, :, :3] = offsets
+    block[0, :, 3] = sizes
+    # (m, 4p) + (1, 4p): wide rows are much faster than broadcasting small inner axes
+    base = np.zeros((m, 4), dtype=np.float32)
+    base[:, :3] = ordered
+    np.add(np.tile(base, (1, p)), block.reshape(1, -1), out=rows.reshape(m, p * 4))
+    return out

@@ -1,0 +1,207 @@
+"""Benchmark of dynfx.winds: the population step at scale, and frames/s of the thesis's scenes.
+
+Prints one JSON document. Two parts:
+
+1. ``step``: for 100 to 100,000 clouds of 10 puffs (1,000 to 1,000,000 puffs) and the thesis's
+   200 x 5: the population step (:func:`dynfx.winds.population.step`, thesis cells with convergence),
+   packing every puff into an instance buffer ordered back to front by cloud
+   (:func:`dynfx.winds.population.pack_puffs`), and the upload (a copy into Panda3D's buffer-texture
+   RAM image, as :class:`dynfx.viewer.puffs.PuffField` does, or into a numpy array without Panda3D).
+   The baseline, measured in the same run, is ``numpy.copyto`` of the same bytes: the physical limit
+   of touching that much memory once. Target: 1e6 puffs stepped, ordered and uploaded in <= 16 ms.
+2. ``scenes``: frames/s of `dynfx winds --offscreen` in the thesis's three scenes (1000, 2500 and
+   2000 puffs), with at most a few cells in view (``f2``) and from the air (``b``), beside the thesis's
+   numbers (SGI Reality Engine, 1994). Offscreen here means Mesa llvmpipe, i.e. software rendering.
+
+Usage: ``.venv/bin/python bench/bench_winds.py [--full] [--no-scenes]``. The default is small (CI);
+``--full`` measures more repeats and frames, and adds 1,000,000 puffs as 1,000 clouds of 1,000.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dynfx.winds.population import MotionParams, initial_state, pack_puffs, step
+
+THESIS = {
+    "1000 puffs (200 default clouds)": {"cells_in_view": 6.7, "aerial": 4.0},
+    "2500 puffs (50 clouds of 50, normal depth 5)": {"cells_in_view": 4.0, "aerial": 1.4},
+    "2000 puffs (50 clouds of 40, symmetrical normal depth 3)": {
+        "cells_in_view": 5.0,
+        "aerial": 1.85,
+    },
+}
+
+
+def best_ms(fn: Callable[[], Any], repeats: int) -> float:
+    fn()  # warm
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best * 1000.0
+
+
+def upload_target(n: int) -> tuple[str, Callable[[np.ndarray], None]]:
+    """Where packed puffs go: Panda3D's buffer texture RAM image when available."""
+    try:
+        from panda3d.core import GeomEnums, Texture
+    except ImportError:
+        dst = np.empty((n, 4), np.float32)
+        return "numpy array", lambda a: np.copyto(dst, a)
+    tex = Texture("bench")
+    tex.setupBufferTexture(n, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic)
+
+    def upload(a: np.ndarray) -> None:
+        ram = np.frombuffer(memoryview(tex.modifyRamImage()), dtype=np.float32)
+        np.copyto(ram[: a.size], a.reshape(-1))
+
+    return "Panda3D buffer texture RAM image", upload
+
+
+def bench_step(clouds: int, puffs: int, repeats: int) -> dict[str, Any]:
+    params = MotionParams(seed=1)
+    state = initial_state(params, clouds)
+    offsets = np.random.default_rng(0).normal(0.0, 60.0, (puffs, 3))
+    sizes = np.full(puffs, 30.0)
+    eye = np.array([5000.0, -3500.0, 12500.0])
+    n = clouds * puffs
+    buf = np.empty((n, 4), np.float32)
+    where, upload = upload_target(n)
+    src = np.random.default_rng(1).random((n, 4), dtype=np.float32)
+    dst = np.empty_like(src)
+    s = state
+    for _ in range(5):  # let clouds move off their exact start
+        s = step(params, s, 1 / 30)
+    step_ms = best_ms(lambda: step(params, s, 1 / 30), repeats)
+    pack_ms = best_ms(lambda: pack_puffs(s.position, offsets, sizes, eye, out=buf), repeats)
+    upload_ms = best_ms(lambda: upload(buf), repeats)
+
+    def frame() -> None:
+        s2 = step(params, s, 1 / 30)
+        pack_puffs(s2.position, offsets, sizes, eye, out=buf)
+        upload(buf)
+
+    total_ms = best_ms(frame, repeats)
+    copy_ms = best_ms(lambda: np.copyto(dst, src), repeats)
+    return {
+        "clouds": clouds,
+        "puffs_per_cloud": puffs,
+        "puffs": n,
+        "bytes": int(buf.nbytes),
+        "step_ms": round(step_ms, 3),
+        "pack_ordered_ms": round(pack_ms, 3),
+        "upload_ms": round(upload_ms, 3),
+        "upload_to": where,
+        "total_ms": round(total_ms, 3),
+        "baseline_numpy_copy_ms": round(copy_ms, 3),
+        "total_vs_copy": round(total_ms / copy_ms, 2) if copy_ms > 0 else None,
+        "meets_16ms": total_ms <= 16.0,
+    }
+
+
+def bench_scene(cloud: dict[str, Any], keys: str, frames: int, size: str) -> dict[str, Any]:
+    with tempfile.TemporaryDirectory() as tmp:
+        cfile = Path(tmp) / "cloud.json"
+        doc = {"format": "dynfx-cloud", "version": 1, **cloud}
+        cfile.write_text(json.dumps(doc))
+        stats = Path(tmp) / "stats.json"
+        cmd = [
+            sys.executable,
+            "-m",
+            "dynfx",
+            "winds",
+            "-r",
+            str(cfile),
+            "--offscreen",
+            "--frames",
+            str(frames),
+            "--size",
+            size,
+            "--keys",
+            keys,
+            "--stats",
+            str(stats),
+        ]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env={**os.environ})
+        if r.returncode != 0:
+            return {"error": r.stderr.strip().splitlines()[-1:]}
+        doc = json.loads(stats.read_text())
+        summ = doc["summary"]
+        return {
+            "mean_fps": round(summ["mean_fps"], 1),
+            "worst_fps": round(summ["worst_fps"], 1),
+            "mean_frame_ms": round(summ["mean_frame_ms"], 2),
+            "mean_simulate_ms": round(summ["mean_simulate_ms"], 3),
+            "mean_sync_ms": round(summ["mean_sync_ms"], 3),
+            "mean_draw_ms": round(summ["mean_draw_ms"], 2),
+            "renderer": doc.get("renderer"),
+        }
+
+
+SCENES = {
+    "1000 puffs (200 default clouds)": {"puffs": {"count": 100, "scale": 90.0}},
+    "2500 puffs (50 clouds of 50, normal depth 5)": {
+        "puffs": {"count": 50, "scale": 45.0},
+        "distribution": {"kind": "normal", "rows": 1, "depth": 5},
+    },
+    "2000 puffs (50 clouds of 40, symmetrical normal depth 3)": {
+        "puffs": {"count": 40, "scale": 45.0},
+        "distribution": {"kind": "symmetrical_normal", "rows": 1, "depth": 3},
+    },
+}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--full",
+        action="store_true",
+        help="full size: more repeats and frames, 1000 x 1000 puffs too",
+    )
+    ap.add_argument("--no-scenes", action="store_true", help="skip the rendered scenes")
+    args = ap.parse_args()
+    repeats = 15 if args.full else 5
+    sizes = [(200, 5), (100, 10), (1000, 10), (10_000, 10), (100_000, 10)]
+    if args.full:
+        sizes.append((1000, 1000))
+    out: dict[str, Any] = {"benchmark": "winds", "full": args.full, "cpu_count": os.cpu_count()}
+    out["step"] = [bench_step(c, p, repeats) for c, p in sizes]
+    if not args.no_scenes:
+        frames = 120 if args.full else 40
+        size = "960x540"
+        scenes = {}
+        for name, cloud in SCENES.items():
+            ours = {
+                view: bench_scene(cloud, keys, frames, size)
+                for view, keys in (("cells_in_view", "f2"), ("aerial", "b"))
+            }
+            scenes[name] = {
+                view: {
+                    **ours[view],
+                    "thesis_fps": THESIS[name][view],
+                    "ratio_vs_thesis": round(ours[view]["mean_fps"] / THESIS[name][view], 1)
+                    if "mean_fps" in ours[view]
+                    else None,
+                }
+                for view in ours
+            }
+        out["scenes"] = {"size": size, "frames": frames, "results": scenes}
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,164 @@
+"""What the terrain-manager and player engines share: decoding with filters, counters, output.
+
+Engines are sans-IO (h11 / aioquic habits): ``receive_datagram(data, addr, now)``,
+``datagrams_to_send(now)``, ``next_timer()``, ``handle_timer(now)``, ``next_event()``. They never
+touch a socket or a clock; adapters in :mod:`dynfx.net` move the bytes and pass the time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter, deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from dynfx.dis import DecodeError, Header, decode_datagram, encode_pdu
+from dynfx.terrain.frame import Frame
+from dynfx.terrain.wire import dis_timestamp
+
+Addr = tuple[str, int]
+Outgoing = tuple[bytes, Addr | None]  # None: to everyone in the exercise
+BANDWIDTH_WINDOW_S = 5.0
+MAX_EVENTS = 10_000
+
+
+@dataclass
+class Stats:
+    """Counters for the status panel and the tests; every drop is counted by its reason."""
+
+    pdus_in: Counter[str] = field(default_factory=Counter)
+    pdus_out: Counter[str] = field(default_factory=Counter)
+    drops: Counter[str] = field(default_factory=Counter)
+    datagrams_in: int = 0
+    datagrams_out: int = 0
+    bytes_in: int = 0
+    bytes_out: int = 0
+    _window: deque[tuple[float, int]] = field(default_factory=deque)
+
+    def traffic(self, now: float, n: int) -> None:
+        self._window.append((now, n))
+        while self._window and now - self._window[0][0] > BANDWIDTH_WINDOW_S:
+            self._window.popleft()
+
+    def bandwidth_bps(self, now: float) -> float:
+        """Bits per second of UDP payload in and out over the last few seconds."""
+        while self._window and now - self._window[0][0] > BANDWIDTH_WINDOW_S:
+            self._window.popleft()
+        return 8.0 * sum(n for _, n in self._window) / BANDWIDTH_WINDOW_S
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "pdus_in": dict(self.pdus_in),
+            "pdus_out": dict(self.pdus_out),
+            "drops": dict(self.drops),
+            "datagrams_in": self.datagrams_in,
+            "datagrams_out": self.datagrams_out,
+            "bytes_in": self.bytes_in,
+            "bytes_out": self.bytes_out,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Something an engine did or saw, for viewers, logs and tests."""
+
+    kind: str  # "changed", "crater", "reconciled", "launched", "detonated", "dropped", "refused"
+    detail: dict[str, Any]
+
+
+class EngineBase:
+    """Counters, events, bundled output and the exercise filter."""
+
+    def __init__(
+        self,
+        site: int,
+        host: int,
+        *,
+        exercise_id: int = 1,
+        protocol_version: int = 6,
+        max_datagram: int = 1472,
+        frame: Frame | None = None,
+        wall: Callable[[], float] = time.time,
+    ) -> None:
+        self.site = site
+        self.host = host
+        self.exercise_id = exercise_id
+        self.protocol_version = protocol_version
+        self.max_datagram = max_datagram
+        self.frame = frame or Frame()
+        self.wall = wall
+        self.stats = Stats()
+        self.events: deque[Event] = deque(maxlen=MAX_EVENTS)
+        self._out: deque[Outgoing] = deque()
+        self._bundle: list[bytes] = []
+        self._bundle_len = 0
+
+    @property
+    def address(self) -> tuple[int, int]:
+        return (self.site, self.host)
+
+    # -- output ----------------------------------------------------------------------------------
+    def header(self) -> Header:
+        return Header(
+            protocol_version=self.protocol_version,
+            exercise_id=self.exercise_id,
+            timestamp=dis_timestamp(self.wall()),
+        )
+
+    def encode(self, pdu: Any) -> bytes:
+        return encode_pdu(pdu, self.header())
+
+    def send(
+        self, data: bytes, name: str, dest: Addr | None = None, *, bundle: bool = False
+    ) -> None:
+        """Queue one PDU; ``bundle`` lets several PDUs to everyone share a datagram."""
+        self.stats.pdus_out[name] += 1
+        if not bundle or dest is not None:
+            self._flush_bundle()
+            self._out.append((data, dest))
+            return
+        if self._bundle_len + len(data) > self.max_datagram:
+            self._flush_bundle()
+        self._bundle.append(data)
+        self._bundle_len += len(data)
+
+    def _flush_bundle(self) -> None:
+        if self._bundle:
+            self._out.append((b"".join(self._bundle), None))
+            self._bundle.clear()
+            self._bundle_len = 0
+
+    def _drain(self, now: float) -> list[Outgoing]:
+        self._flush_bundle()
+        out = list(self._out)
+        self._out.clear()
+        for data, _ in out:
+            self.stats.datagrams_out += 1
+            self.stats.bytes_out += len(data)
+            self.stats.traffic(now, len(data))
+        return out
+
+    def event(self, kind: str, **detail: Any) -> None:
+        self.events.append(Event(kind, detail))
+
+    def next_event(self) -> Event | None:
+        return self.events.popleft() if self.events else None
+
+    # -- input -----------------------------------------------------------------------------------
+    def decode(self, data: bytes, now: float) -> list[tuple[Header, Any]]:
+        """The PDUs of a datagram that belong to this exercise (the rest counted and dropped)."""
+        self.stats.datagrams_in += 1
+        self.stats.bytes_in += len(data)
+        self.stats.traffic(now, len(data))
+        out: list[tuple[Header, Any]] = []
+        for it in decode_datagram(data):
+            if isinstance(it, DecodeError):
+                self.stats.drops["decode_error"] += 1
+                continue
+            if it.header.exercise_id != self.exercise_id:
+                self.stats.drops["other_exercise"] += 1
+                continue
+            self.stats.pdus_in[it.name] += 1
+            out.append((it.header, it.pdu))
+        return out

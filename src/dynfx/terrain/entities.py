@@ -1,0 +1,81 @@
+"""Other hosts' entities, kept from their Entity State PDUs and dead-reckoned between them."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from dynfx.dis import EntityState
+from dynfx.terrain.frame import Frame, Vec3
+
+EntityId = tuple[int, int, int]
+TIMEOUT_S = 12.0  # DIS: an entity not heard from for 12 s (2.4 heartbeats of 5 s) is gone
+
+
+@dataclass(slots=True)
+class Tracked:
+    pdu: EntityState
+    received: float  # engine time of the newest Entity State PDU
+
+
+def extrapolate(pdu: EntityState, dt: float) -> Vec3:
+    """Dead-reckoned ECEF location ``dt`` seconds after ``pdu`` (position only; the grid shows no
+    orientation). Algorithms 1 static; 2/3/6/7 constant velocity; 4/5/8/9 velocity + acceleration
+    (body-axis accelerations are treated as world ones, close enough for a 2D icon)."""
+    alg = pdu.dead_reckoning.algorithm
+    p = np.asarray(pdu.location, dtype=np.float64)
+    if alg in (0, 1) or dt <= 0:
+        return (float(p[0]), float(p[1]), float(p[2]))
+    v = np.asarray(pdu.linear_velocity, dtype=np.float64)
+    out = p + v * dt
+    if alg in (4, 5, 8, 9):
+        out = out + 0.5 * np.asarray(pdu.dead_reckoning.linear_acceleration) * dt * dt
+    return (float(out[0]), float(out[1]), float(out[2]))
+
+
+class EntityTable:
+    """Bounded table (least recently heard evicted first) of remote entities."""
+
+    def __init__(self, limit: int = 4096) -> None:
+        self.limit = limit
+        self.entities: OrderedDict[EntityId, Tracked] = OrderedDict()
+        self.evicted = 0
+
+    def update(self, pdu: EntityState, now: float) -> None:
+        eid = tuple(pdu.entity_id)
+        if eid in self.entities:
+            self.entities.move_to_end(eid)  # type: ignore[arg-type]
+        self.entities[eid] = Tracked(pdu, now)  # type: ignore[index]
+        while len(self.entities) > self.limit:
+            self.entities.popitem(last=False)
+            self.evicted += 1
+
+    def remove(self, eid: EntityId) -> None:
+        self.entities.pop(eid, None)
+
+    def expire(self, now: float) -> None:
+        while self.entities:
+            eid, t = next(iter(self.entities.items()))
+            if t.received + TIMEOUT_S > now:
+                break
+            del self.entities[eid]
+
+    def positions(self, now: float, frame: Frame) -> list[tuple[EntityId, Vec3, int]]:
+        """(entity ID, local ENU position, entity kind) of each entity at ``now``."""
+        out: list[tuple[EntityId, Vec3, int]] = []
+        for eid, t in self.entities.items():
+            if t.pdu.appearance & (1 << 23):  # deactivated (DIS appearance bit 23)
+                continue
+            out.append(
+                (
+                    eid,
+                    frame.point_from_ecef(extrapolate(t.pdu, now - t.received)),
+                    t.pdu.entity_type[0],
+                )
+            )
+        return out
+
+    def __len__(self) -> int:
+        return len(self.entities)

@@ -1,0 +1,69 @@
+"""The terrain database's local frame (east, north, up metres) and DIS world coordinates (ECEF).
+
+Uses :class:`dynfx.dis.geodesy.LocalFrame` when the DIS package provides it; until then (and for
+engines that must not pull pymap3d in) the same WGS84 mapping in closed form with numpy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+Vec3 = tuple[float, float, float]
+
+# Default origin: the Naval Postgraduate School, Monterey (docs/dis.md)
+ORIGIN = (36.5967, -121.8750, 0.0)
+WORLD_SIZE = 10_000.0  # the thesis's 10 km x 10 km terrain database, 0..10 km east and north
+
+_A = 6378137.0
+_F = 1.0 / 298.257223563
+_E2 = _F * (2.0 - _F)
+
+
+class Frame:
+    """ENU <-> ECEF about a geodetic origin; also rotates vectors (velocities, accelerations)."""
+
+    def __init__(
+        self, lat_deg: float = ORIGIN[0], lon_deg: float = ORIGIN[1], alt_m: float = ORIGIN[2]
+    ):
+        lat, lon = math.radians(lat_deg), math.radians(lon_deg)
+        n = _A / math.sqrt(1.0 - _E2 * math.sin(lat) ** 2)
+        self.origin = np.array(
+            [
+                (n + alt_m) * math.cos(lat) * math.cos(lon),
+                (n + alt_m) * math.cos(lat) * math.sin(lon),
+                (n * (1.0 - _E2) + alt_m) * math.sin(lat),
+            ]
+        )
+        sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
+        # rows: east, north, up unit vectors in ECEF
+        self.rot = np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
+
+    def to_ecef(self, enu: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Points ``(n, 3)`` or ``(3,)`` in local ENU metres to ECEF metres (tangent plane)."""
+        out: npt.NDArray[np.float64] = np.asarray(enu, dtype=np.float64) @ self.rot + self.origin
+        return out
+
+    def from_ecef(self, ecef: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        out: npt.NDArray[np.float64] = (
+            np.asarray(ecef, dtype=np.float64) - self.origin
+        ) @ self.rot.T
+        return out
+
+    def vec_to_ecef(self, v: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        out: npt.NDArray[np.float64] = np.asarray(v, dtype=np.float64) @ self.rot
+        return out
+
+    def vec_from_ecef(self, v: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        out: npt.NDArray[np.float64] = np.asarray(v, dtype=np.float64) @ self.rot.T
+        return out
+
+    def point_to_ecef(self, p: Vec3) -> Vec3:
+        x = self.to_ecef(p)
+        return (float(x[0]), float(x[1]), float(x[2]))
+
+    def point_from_ecef(self, p: Vec3) -> Vec3:
+        x = self.from_ecef(p)
+        return (float(x[0]), float(x[1]), float(x[2]))

@@ -1,0 +1,449 @@
+"""The player engine (thesis V.B.2): keeps its terrain in step with the terrain manager, fires
+missiles one at a time, shows other hosts' entities. Sans-IO; see :mod:`dynfx.terrain.engine`.
+
+Reconciliation (docs/terrain.md):
+
+1. On joining and every ``reconcile_interval`` seconds (thesis: about a minute) send Request ID
+   with each known host's newest sequence number (thesis sendReqID).
+2. A Reply ID from the terrain manager gives every owning host's head (thesis compareReplyID).
+3. Per owning host, the player knows which sequence numbers up to the head it has *resolved*:
+   received, or proven superseded by a Reply Object chain (:mod:`dynfx.terrain.wire`). The
+   unresolved ones are holes -- including a lost PDU followed by a received one, which the thesis's
+   head-only comparison cannot see. One Request Object per owning host with holes asks for the
+   span from the first hole to the last (minimum 1 when nothing below is known: thesis's "from
+   sequence number 1").
+4. Reply Object pages are applied as Create/Modify PDUs (thesis updateTerrain) and resolve what
+   they prove; a live Create/Modify that skips numbers schedules a repair after ``repair_delay``
+   (a reordered PDU may still come); unresolved holes are asked for again every ``repair_retry``.
+
+Create/Modify, Deletion, Reply ID and Reply Object are accepted only from the terrain manager: its
+transport address is configured, or learnt from the first Reply ID whose first entry is the
+terrain manager's simulation address (its own entry, which the terrain manager always lists first).
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+from typing import Any
+
+from dynfx.dis import (
+    BurstDescriptor,
+    CreateModify,
+    DeadReckoning,
+    Deletion,
+    Detonation,
+    EntityState,
+    Fire,
+    Marking,
+    ReplyId,
+    ReplyObject,
+    RequestId,
+    RequestObject,
+    SequenceRecord,
+)
+from dynfx.terrain.engine import Addr, EngineBase, Outgoing
+from dynfx.terrain.entities import TIMEOUT_S, EntityTable
+from dynfx.terrain.frame import Frame, Vec3
+from dynfx.terrain.matrix import HostKey, HostMatrix
+from dynfx.terrain.missile import (
+    FUSE_CONTACT,
+    LAUNCHER_TYPE,
+    MISSILE_TYPE,
+    WARHEAD_HE,
+    Flight,
+    G,
+    launcher_position,
+    plan_flight,
+)
+from dynfx.terrain.seqspace import WINDOW, IntervalSet, unwrap, wire
+from dynfx.terrain.wire import entries_per_page, from_create_modify, from_deletion
+
+FROM_START = 1
+RESET_BEHIND = 16384  # a head this far behind ours means we lost track: start the host afresh
+MIN_EXT = -(1 << 62)
+HEARTBEAT_S = 5.0
+DEACTIVATED = 1 << 23
+
+
+@dataclass
+class PlayerConfig:
+    site: int
+    host: int
+    terrain_manager: HostKey
+    exercise_id: int = 1
+    protocol_version: int = 6
+    max_datagram: int = 1472
+    terrain_manager_addr: Addr | None = None
+    reconcile_interval: float = 60.0
+    repair_delay: float = 0.25
+    repair_retry: float = 1.0
+    fire_interval: float = 10.0
+    auto_fire: bool = False
+    max_missiles: int | None = None
+    seed: int = 0
+    speed: float = 300.0
+    es_interval: float = 1.0
+    max_hosts: int = 4096
+
+
+@dataclass
+class HostSync:
+    """What a player knows of one owning host's sequence numbers (extended)."""
+
+    head: int
+    resolved: IntervalSet = field(default_factory=IntervalSet)
+    asked: float = -1e18  # when a Request Object last went out
+    heard: float = -1e18  # when a Reply Object page last came in
+
+    def holes(self) -> list[tuple[int, int]]:
+        return self.resolved.gaps(self.head - WINDOW + 1, self.head)
+
+
+class Player(EngineBase):
+    def __init__(self, config: PlayerConfig, *, frame: Frame | None = None, **kw: Any) -> None:
+        super().__init__(
+            config.site,
+            config.host,
+            exercise_id=config.exercise_id,
+            protocol_version=config.protocol_version,
+            max_datagram=config.max_datagram,
+            frame=frame,
+            **kw,
+        )
+        self.config = config
+        self.matrix = HostMatrix(max_hosts=config.max_hosts)
+        self.sync: dict[HostKey, HostSync] = {}
+        self.tm_addr: Addr | None = config.terrain_manager_addr
+        self.entities = EntityTable()
+        self.rng = random.Random(config.seed * 7919 + config.site * 65536 + config.host)
+        self.launcher: Vec3 = launcher_position(config.site, config.host)
+        self.firing = config.auto_fire
+        self.flight: Flight | None = None
+        self.fired = 0
+        self.detonations: list[Vec3] = []
+        self.last_reconciled: float | None = None
+        self._started = False
+        self._reqid_at = 0.0
+        self._repair_at: float | None = None
+        self._fire_at: float | None = None
+        self._es_at: float | None = None
+        self._heartbeat_at = 0.0
+        self._event_no = 0
+
+    # -- reconciliation -------------------------------------------------------------------------------
+    def _host(self, key: HostKey, number: int) -> HostSync | None:
+        s = self.sync.get(key)
+        if s is None:
+            if self.matrix.add_host(key) is None or len(self.sync) >= self.config.max_hosts:
+                self.stats.drops["host_table_full"] += 1
+                return None
+            s = self.sync[key] = HostSync(head=number)
+        return s
+
+    def _reset(self, key: HostKey, number: int) -> HostSync:
+        self.matrix.hosts.pop(key, None)
+        self.matrix.add_host(key)
+        s = self.sync[key] = HostSync(head=number)
+        self.event("reset", host=key)
+        return s
+
+    def _apply(self, s: HostSync, rec_seq: int) -> None:
+        if rec_seq > s.head:
+            s.head = rec_seq
+        s.resolved.add(rec_seq, rec_seq)
+
+    def _live(self, pdu: CreateModify | Deletion, header_ts: int, now: float) -> None:
+        key = pdu.sequence.owner
+        s = self._host(key, pdu.sequence.number)
+        if s is None:
+            return
+        old_head = s.head
+        ext = unwrap(pdu.sequence.number, s.head)
+        if isinstance(pdu, CreateModify):
+            rec = from_create_modify(pdu, ext, header_ts)
+        else:
+            rec = from_deletion(pdu, ext, header_ts)
+        applied = self.matrix.apply(rec)
+        self.event("changed", record=rec, applied=applied.value)
+        self._apply(s, ext)
+        if ext > old_head + 1 or s.holes():
+            self._schedule_repair(now + self.config.repair_delay)
+
+    def _reply_id(self, pdu: ReplyId, now: float) -> None:
+        for e in pdu.entries:
+            key = e.owner
+            s = self.sync.get(key)
+            if s is None:
+                s = self._host(key, e.number)
+                if s is None:
+                    continue
+                if e.number == 0:  # listed without changes (the terrain manager's own entry)
+                    s.resolved.add(MIN_EXT, 0)
+            else:
+                ext = unwrap(e.number, s.head)
+                if ext > s.head:
+                    s.head = ext
+                elif s.head - ext > RESET_BEHIND:
+                    s = self._reset(key, e.number)
+        self.last_reconciled = now
+        if any(s.holes() for s in self.sync.values()):
+            self._schedule_repair(now)
+        else:
+            self.event("reconciled", hosts=len(self.sync))
+
+    def _reply_object(self, pdu: ReplyObject, now: float) -> None:
+        recs = pdu.records
+        if not recs:
+            return
+        key = recs[0].sequence.owner
+        if any(r.sequence.owner != key for r in recs):
+            self.stats.drops["bad_reply"] += 1
+            return
+        s = self._host(key, recs[0].sequence.number)
+        if s is None:
+            return
+        s.heard = now
+        exts: list[int] = []
+        for cm in recs:
+            ext = unwrap(cm.sequence.number, s.head)
+            self.matrix.apply(from_create_modify(cm, ext))
+            self._apply(s, ext)
+            exts.append(ext)
+        start = 0
+        if len(exts) >= 2 and exts[0] >= exts[1]:  # head first: nothing current below exts[1]
+            s.resolved.add(MIN_EXT, exts[1])
+            start = 1
+        for a, b in zip(exts[start:], exts[start + 1 :], strict=False):
+            if a < b:
+                s.resolved.add(a, b)
+        s.resolved.trim_below(s.head - WINDOW + 1 - 1)
+        if not s.holes():
+            self.last_reconciled = now
+            if not any(h.holes() for h in self.sync.values()):
+                self.event("reconciled", hosts=len(self.sync))
+
+    def _schedule_repair(self, at: float) -> None:
+        if self._repair_at is None or at < self._repair_at:
+            self._repair_at = at
+
+    def _repair(self, now: float) -> None:
+        self._repair_at = None
+        pending = False
+        for key in sorted(self.sync):
+            s = self.sync[key]
+            holes = s.holes()
+            if not holes:
+                continue
+            pending = True
+            busy = now - max(s.asked, s.heard) < self.config.repair_retry
+            if busy:
+                continue
+            lo, hi = holes[0][0], holes[-1][1]
+            bottom = s.head - WINDOW + 1
+            lo_wire = FROM_START if lo <= bottom or lo <= 1 else wire(lo)
+            req = RequestObject(
+                min_sequence=SequenceRecord(key[0], key[1], lo_wire),
+                max_sequence=SequenceRecord(key[0], key[1], wire(hi)),
+            )
+            self.send(self.encode(req), "request_object", self.tm_addr)
+            s.asked = now
+        if pending:
+            self._schedule_repair(now + self.config.repair_retry)
+
+    def request_id(self, now: float) -> None:
+        """Thesis sendReqID: each known host's newest sequence number."""
+        entries = [SequenceRecord(k[0], k[1], wire(h)) for k, h in self.matrix.heads() if h > 0]
+        n = entries_per_page(self.max_datagram)
+        for i in range(0, max(len(entries), 1), n):
+            self.send(
+                self.encode(RequestId(entries=tuple(entries[i : i + n]))),
+                "request_id",
+                self.tm_addr,
+            )
+        self._reqid_at = now + self.config.reconcile_interval
+
+    def holes(self) -> dict[HostKey, list[tuple[int, int]]]:
+        return {k: h for k, s in self.sync.items() if (h := s.holes())}
+
+    # -- missiles ---------------------------------------------------------------------------------------
+    def _eid(self, n: int) -> tuple[int, int, int]:
+        return (self.site, self.host, n)
+
+    def _burst(self) -> BurstDescriptor:
+        return BurstDescriptor(
+            munition_type=MISSILE_TYPE, warhead=WARHEAD_HE, fuse=FUSE_CONTACT, quantity=1, rate=0
+        )
+
+    def _ecef(self, p: Vec3) -> Vec3:
+        return self.frame.point_to_ecef(p)
+
+    def _vec(self, v: Vec3) -> Vec3:
+        x = self.frame.vec_to_ecef(v)
+        return (float(x[0]), float(x[1]), float(x[2]))
+
+    def start_firing(self, now: float) -> None:
+        """Key ``end``: periodic firing starts (the first missile now, if the launcher is free)."""
+        self.firing = True
+        if self.flight is None:
+            self._fire_at = now
+
+    def reset_launcher(self) -> None:
+        """Key ``delete``: the launcher stops and forgets its missile."""
+        self.firing = False
+        self.flight = None
+        self._fire_at = None
+        self._es_at = None
+
+    def fire(self, now: float) -> Flight | None:
+        if self.flight is not None:
+            return None  # one at a time
+        if self.config.max_missiles is not None and self.fired >= self.config.max_missiles:
+            self.firing = False
+            return None
+        self.fired += 1
+        self._event_no += 1
+        f = plan_flight(
+            self.rng, self.launcher, now, 1 + self.fired, self._event_no, self.config.speed
+        )
+        self.flight = f
+        fire = Fire(
+            firing_entity_id=self._eid(1),
+            munition_id=self._eid(f.number),
+            event_id=self._eid(f.event),
+            location=self._ecef(f.p0),
+            burst_descriptor=self._burst(),
+            velocity=self._vec(f.v0),
+            range=float(((f.target[0] - f.p0[0]) ** 2 + (f.target[1] - f.p0[1]) ** 2) ** 0.5),
+        )
+        self.send(self.encode(fire), "fire")
+        self._missile_state(now)
+        self.event("launched", number=f.number, target=f.target)
+        return f
+
+    def _missile_state(self, now: float, deactivated: bool = False) -> None:
+        f = self.flight
+        if f is None:
+            return
+        es = EntityState(
+            entity_id=self._eid(f.number),
+            force_id=1,
+            entity_type=MISSILE_TYPE,
+            linear_velocity=self._vec(f.velocity(now)),
+            location=self._ecef(f.position(now)),
+            appearance=DEACTIVATED if deactivated else 0,
+            dead_reckoning=DeadReckoning(
+                algorithm=5, linear_acceleration=self._vec((0.0, 0.0, -G))
+            ),
+            marking=Marking(1, b"MISSILE".ljust(11, b"\0")),
+        )
+        self.send(self.encode(es), "entity_state")
+        self._es_at = None if deactivated else now + self.config.es_interval
+
+    def _detonate(self, now: float) -> None:
+        f = self.flight
+        assert f is not None
+        det = Detonation(
+            firing_entity_id=self._eid(1),
+            munition_id=self._eid(f.number),
+            event_id=self._eid(f.event),
+            velocity=self._vec(f.velocity(f.lands)),
+            location=self._ecef(f.target),
+            burst_descriptor=self._burst(),
+            detonation_result=3,
+        )
+        self._missile_state(f.lands, deactivated=True)
+        self.send(self.encode(det), "detonation")
+        self.detonations.append(f.target)
+        self.event("detonated", number=f.number, location=f.target)
+        self.flight = None
+        if self.firing:
+            self._fire_at = max(now, f.launched + self.config.fire_interval)
+
+    def _heartbeat(self, now: float) -> None:
+        es = EntityState(
+            entity_id=self._eid(1),
+            force_id=1,
+            entity_type=LAUNCHER_TYPE,
+            location=self._ecef(self.launcher),
+            dead_reckoning=DeadReckoning(algorithm=1),
+            marking=Marking(1, f"LNCH{self.host}".encode()[:11].ljust(11, b"\0")),
+        )
+        self.send(self.encode(es), "entity_state")
+        self._heartbeat_at = now + HEARTBEAT_S
+
+    # -- sans-IO interface -------------------------------------------------------------------------------
+    def _from_tm(self, addr: Addr, pdu: Any) -> bool:
+        if self.tm_addr is not None:
+            return addr == self.tm_addr
+        if (
+            type(pdu) is ReplyId
+            and pdu.entries
+            and pdu.entries[0].owner == tuple(self.config.terrain_manager)
+        ):
+            self.tm_addr = addr  # learnt: from now on only this address speaks for the terrain
+            self.event("terrain_manager", addr=addr)
+            return True
+        return False
+
+    def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
+        for header, pdu in self.decode(data, now):
+            t = type(pdu)
+            if t in (CreateModify, Deletion, ReplyId, ReplyObject):
+                if not self._from_tm(addr, pdu):
+                    self.stats.drops["not_terrain_manager"] += 1
+                    continue
+                if t is ReplyId:
+                    self._reply_id(pdu, now)
+                elif t is ReplyObject:
+                    self._reply_object(pdu, now)
+                else:
+                    self._live(pdu, header.timestamp, now)
+            elif t is EntityState:
+                if (pdu.entity_id[0], pdu.entity_id[1]) == self.address:
+                    continue
+                if pdu.appearance & DEACTIVATED:
+                    self.entities.remove(tuple(pdu.entity_id))
+                else:
+                    self.entities.update(pdu, now)
+            elif t is Detonation:
+                self.entities.remove(tuple(pdu.munition_id))
+
+    def next_timer(self) -> float | None:
+        if not self._started:
+            return 0.0
+        ts = [self._reqid_at, self._heartbeat_at]
+        for t in (self._repair_at, self._fire_at, self._es_at):
+            if t is not None:
+                ts.append(t)
+        if self.flight is not None:
+            ts.append(self.flight.lands)
+        if self.entities.entities:
+            ts.append(next(iter(self.entities.entities.values())).received + TIMEOUT_S)
+        return min(ts)
+
+    def handle_timer(self, now: float) -> None:
+        if not self._started:
+            self._started = True
+            self.request_id(now)
+            self._heartbeat(now)
+            if self.firing:
+                self._fire_at = now
+        if now >= self._reqid_at:
+            self.request_id(now)
+        if now >= self._heartbeat_at:
+            self._heartbeat(now)
+        if self._repair_at is not None and now >= self._repair_at:
+            self._repair(now)
+        if self.flight is not None and now >= self.flight.lands:
+            self._detonate(now)
+        if self.flight is not None and self._es_at is not None and now >= self._es_at:
+            self._missile_state(now)
+        if self._fire_at is not None and now >= self._fire_at and self.flight is None:
+            self._fire_at = None
+            if self.firing:
+                self.fire(now)
+        self.entities.expire(now)
+
+    def datagrams_to_send(self, now: float) -> list[Outgoing]:
+        return self._drain(now)

@@ -1,0 +1,274 @@
+"""The recorder: the terrain manager's state in an embedded SQLite database (WAL).
+
+Thesis V.C: "a recording process ... to provide update information to late joining hosts or in the
+case of a system failure ... so that it may be restarted at that state". Every change is written
+(and committed) before the PDU that announces it is handed to the network, so a change that was
+ever sent survives a crash; a restarted terrain manager loads the same matrix, heads and object-ID
+counters and continues the sequence numbers without reusing one. WAL with ``synchronous=NORMAL``
+survives a killed process (the data is in the operating system's cache when the commit returns);
+``durable=True`` (``synchronous=FULL``) survives power loss too, at a cost in throughput.
+
+One process writes a database at a time (an advisory ``flock`` on the file); a second terrain
+manager on the same file gets :class:`dynfx.errors.UserError`. Readers (``dynfx terrain dump``) may
+read while it runs.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import sqlite3
+import struct
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+from dynfx.errors import UserError
+from dynfx.terrain.matrix import HostKey, HostMatrix, Record
+
+SCHEMA_VERSION = 1
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS hosts(
+  site INTEGER NOT NULL, host INTEGER NOT NULL,
+  head INTEGER NOT NULL,            -- extended sequence number of the newest change
+  next_object_id INTEGER NOT NULL,  -- next fresh object ID (65536: all used once)
+  PRIMARY KEY(site, host));
+CREATE TABLE IF NOT EXISTS records(
+  site INTEGER NOT NULL, host INTEGER NOT NULL, object_id INTEGER NOT NULL,
+  seq INTEGER NOT NULL, object_type INTEGER NOT NULL, object_material INTEGER NOT NULL,
+  x REAL NOT NULL, y REAL NOT NULL, z REAL NOT NULL,
+  psi REAL NOT NULL, theta REAL NOT NULL, phi REAL NOT NULL,
+  zmin REAL NOT NULL, zmax REAL NOT NULL, xmin REAL NOT NULL, xmax REAL NOT NULL,
+  ymin REAL NOT NULL, ymax REAL NOT NULL,
+  appearance INTEGER NOT NULL, time INTEGER NOT NULL,
+  PRIMARY KEY(site, host, object_id));
+CREATE TABLE IF NOT EXISTS pdu_log(
+  id INTEGER PRIMARY KEY, t REAL NOT NULL, direction TEXT NOT NULL,
+  peer TEXT NOT NULL, data BLOB NOT NULL);
+"""
+
+
+@dataclass(frozen=True, slots=True)
+class LoggedPdu:
+    id: int
+    t: float  # wall-clock seconds (time.time())
+    direction: str  # "in" or "out"
+    peer: str  # "ADDR:PORT", or "*" for everyone
+    data: bytes
+
+
+def _row(r: Record) -> tuple[Any, ...]:
+    return (
+        r.owner[0], r.owner[1], r.object_id, r.seq, r.object_type, r.object_material,
+        *r.location, *r.orientation, *r.height, *r.length, *r.width, r.appearance, r.time,
+    )  # fmt: skip
+
+
+def _record(row: sqlite3.Row | tuple[Any, ...]) -> Record:
+    v = tuple(row)
+    return Record(
+        owner=(v[0], v[1]), object_id=v[2], seq=v[3], object_type=v[4], object_material=v[5],
+        location=(v[6], v[7], v[8]), orientation=(v[9], v[10], v[11]), height=(v[12], v[13]),
+        length=(v[14], v[15]), width=(v[16], v[17]), appearance=v[18], time=v[19],
+    )  # fmt: skip
+
+
+@dataclass
+class Loaded:
+    matrix: HostMatrix
+    next_object_id: dict[HostKey, int]
+
+
+class Recorder:
+    """Append-style writer of changes and PDUs; :meth:`commit` makes them durable."""
+
+    def __init__(self, path: Path, *, durable: bool = False, log_pdus: bool = True) -> None:
+        self.path = Path(path)
+        self.log_pdus = log_pdus
+        self._lock: IO[bytes] | None = None
+        self._dirty = False
+        try:
+            self._lock = open(self.path, "ab")  # noqa: SIM115 - held for the recorder's life
+            fcntl.flock(self._lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._close_lock()
+            raise UserError(
+                f"--db {self.path}: locked by another terrain manager (one writer at a time)"
+            ) from None
+        except OSError as exc:
+            self._close_lock()
+            raise UserError(f"--db {self.path}: cannot open ({exc.strerror})") from None
+        try:
+            self.db = sqlite3.connect(self.path, isolation_level=None, timeout=2.0)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute(f"PRAGMA synchronous={'FULL' if durable else 'NORMAL'}")
+            check = self.db.execute("PRAGMA quick_check").fetchone()
+            if check is None or check[0] != "ok":
+                raise sqlite3.DatabaseError(f"integrity check says {check[0] if check else '?'}")
+            self.db.executescript(SCHEMA)
+            ver = self.db.execute("SELECT value FROM meta WHERE key='schema'").fetchone()
+            if ver is None:
+                self.db.execute("INSERT INTO meta VALUES('schema', ?)", (str(SCHEMA_VERSION),))
+            elif ver[0] != str(SCHEMA_VERSION):
+                raise sqlite3.DatabaseError(f"schema version {ver[0]}, expected {SCHEMA_VERSION}")
+        except sqlite3.OperationalError as exc:
+            self._close_lock()
+            if "locked" in str(exc) or "busy" in str(exc):
+                raise UserError(f"--db {self.path}: database is locked ({exc})") from None
+            raise UserError(f"--db {self.path}: cannot use the database ({exc})") from None
+        except sqlite3.DatabaseError as exc:
+            self._close_lock()
+            raise UserError(
+                f"--db {self.path}: not a dynfx recorder database or corrupt ({exc}); "
+                "the file was left untouched"
+            ) from None
+
+    def _close_lock(self) -> None:
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    # -- reading ---------------------------------------------------------------------------------
+    def load(self, matrix: HostMatrix) -> dict[HostKey, int]:
+        """Fill ``matrix`` with the recorded state; returns each host's next fresh object ID."""
+        return _load_into(self.db, matrix)
+
+    # -- writing (inside one transaction until commit) -------------------------------------------
+    def _begin(self) -> None:
+        if not self._dirty:
+            self.db.execute("BEGIN")
+            self._dirty = True
+
+    def record_change(self, rec: Record, next_object_id: int) -> None:
+        self._begin()
+        self.db.execute(
+            "INSERT OR REPLACE INTO records VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+            _row(rec),
+        )
+        self.db.execute(
+            "INSERT INTO hosts VALUES(?,?,?,?) ON CONFLICT(site,host) DO UPDATE SET "
+            "head=max(head, excluded.head), next_object_id=excluded.next_object_id",
+            (rec.owner[0], rec.owner[1], rec.seq, next_object_id),
+        )
+
+    def log(self, t: float, direction: str, peer: str, data: bytes) -> None:
+        if not self.log_pdus:
+            return
+        self._begin()
+        self.db.execute(
+            "INSERT INTO pdu_log(t, direction, peer, data) VALUES(?,?,?,?)",
+            (t, direction, peer, data),
+        )
+
+    @property
+    def pending(self) -> bool:
+        return self._dirty
+
+    def commit(self) -> None:
+        if self._dirty:
+            self.db.execute("COMMIT")
+            self._dirty = False
+
+    def close(self) -> None:
+        try:
+            self.commit()
+            self.db.close()
+        finally:
+            self._close_lock()
+
+
+def _load_into(db: sqlite3.Connection, matrix: HostMatrix) -> dict[HostKey, int]:
+    nxt: dict[HostKey, int] = {}
+    for site, host, _head, next_oid in db.execute(
+        "SELECT site, host, head, next_object_id FROM hosts"
+    ):
+        matrix.add_host((site, host))
+        nxt[(site, host)] = next_oid
+    for row in db.execute("SELECT * FROM records ORDER BY site, host, seq"):
+        matrix.apply(_record(row))
+    return nxt
+
+
+def open_readonly(path: Path) -> sqlite3.Connection:
+    """A read-only connection for ``dynfx terrain dump``; UserError for anything unusable."""
+    if not Path(path).is_file():
+        raise UserError(f"--db {path}: no such file")
+    try:
+        db = sqlite3.connect(f"file:{os.fspath(path)}?mode=ro", uri=True, timeout=2.0)
+        db.execute("SELECT count(*) FROM records").fetchone()
+        db.execute("SELECT count(*) FROM hosts").fetchone()
+    except sqlite3.DatabaseError as exc:
+        raise UserError(f"--db {path}: not a dynfx recorder database or corrupt ({exc})") from None
+    return db
+
+
+def read_matrix(path: Path) -> HostMatrix:
+    db = open_readonly(path)
+    try:
+        m = HostMatrix(max_hosts=1 << 30)
+        _load_into(db, m)
+        return m
+    except sqlite3.DatabaseError as exc:
+        raise UserError(f"--db {path}: cannot read the recorded matrix ({exc})") from None
+    finally:
+        db.close()
+
+
+def read_log(path: Path) -> Iterator[LoggedPdu]:
+    db = open_readonly(path)
+    try:
+        for row in db.execute("SELECT id, t, direction, peer, data FROM pdu_log ORDER BY id"):
+            yield LoggedPdu(row[0], row[1], row[2], row[3], bytes(row[4]))
+    except sqlite3.DatabaseError as exc:
+        raise UserError(f"--db {path}: cannot read the PDU log ({exc})") from None
+    finally:
+        db.close()
+
+
+_PCAP_HEADER = struct.Struct("<IHHiIII")
+_PCAP_RECORD = struct.Struct("<IIII")
+
+
+def _ip_udp(payload: bytes, src: tuple[str, int], dst: tuple[str, int]) -> bytes:
+    """Ethernet + IPv4 + UDP framing (checksum 0 = none) around one datagram."""
+    import socket
+
+    udp = struct.pack(">HHHH", src[1], dst[1], 8 + len(payload), 0) + payload
+    total = 20 + len(udp)
+    ip = struct.pack(
+        ">BBHHHBBH4s4s", 0x45, 0, total, 0, 0x4000, 64, 17, 0,
+        socket.inet_aton(src[0]), socket.inet_aton(dst[0]),
+    )  # fmt: skip
+    words = struct.unpack(">10H", ip)
+    s = sum(words)
+    s = (s & 0xFFFF) + (s >> 16)
+    s = (s & 0xFFFF) + (s >> 16)
+    ip = ip[:10] + struct.pack(">H", ~s & 0xFFFF) + ip[12:]
+    eth = b"\x00\x00\x00\x00\x00\x02" + b"\x00\x00\x00\x00\x00\x01" + b"\x08\x00"
+    return eth + ip + udp
+
+
+def _addr(text: str, port: int) -> tuple[str, int]:
+    host, _, p = text.rpartition(":")
+    try:
+        return (host, int(p)) if host else ("255.255.255.255", port)
+    except ValueError:
+        return ("255.255.255.255", port)
+
+
+def export_pcap(path: Path, out: IO[bytes], *, own: str = "127.0.0.1:3000") -> int:
+    """Write the PDU log as a classic pcap (Ethernet/IPv4/UDP, port 3000); returns the count."""
+    out.write(_PCAP_HEADER.pack(0xA1B2C3D4, 2, 4, 0, 0, 65535, 1))
+    me = _addr(own, 3000)
+    n = 0
+    for p in read_log(path):
+        peer = _addr(p.peer, 3000) if p.peer != "*" else ("255.255.255.255", 3000)
+        src, dst = (peer, me) if p.direction == "in" else (me, peer)
+        frame = _ip_udp(p.data, src, dst)
+        sec = int(p.t)
+        out.write(_PCAP_RECORD.pack(sec, int((p.t - sec) * 1e6), len(frame), len(frame)))
+        out.write(frame)
+        n += 1
+    return n

@@ -1,0 +1,117 @@
+"""An in-memory network on a fake clock: engines exchange datagrams through it, with faults.
+
+Tests (and in-process exercises) join a terrain manager and players exactly as UDP would: a
+datagram to ``None`` reaches every other node, one to an address reaches that node. Each link
+direction may have its own :class:`dynfx.net.faults.FaultSpec`. Time only moves when :meth:`run`
+moves it, to the next delivery or timer, so a run is exact and reproducible.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Callable
+from typing import Protocol
+
+from dynfx.net.faults import FaultInjector, FaultSpec
+
+Addr = tuple[str, int]
+
+
+class Engine(Protocol):
+    def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None: ...
+    def datagrams_to_send(self, now: float) -> list[tuple[bytes, Addr | None]]: ...
+    def next_timer(self) -> float | None: ...
+    def handle_timer(self, now: float) -> None: ...
+
+
+class SimNet:
+    def __init__(self, latency: float = 0.001, faults: FaultSpec | None = None) -> None:
+        self.now = 0.0
+        self.latency = latency
+        self.nodes: dict[Addr, Engine] = {}
+        self.default = FaultInjector(faults or FaultSpec())
+        self.links: dict[tuple[Addr, Addr], FaultInjector] = {}
+        self._queue: list[tuple[float, int, bytes, Addr, Addr]] = []
+        self._n = 0
+        self.delivered = 0
+        self.wire_bytes = 0
+        self.tap: Callable[[float, Addr, Addr, bytes], None] | None = None
+        self.down: set[Addr] = set()  # nodes that neither send nor receive (crashed, partitioned)
+
+    def add(self, addr: Addr, engine: Engine) -> Engine:
+        self.nodes[addr] = engine
+        return engine
+
+    def remove(self, addr: Addr) -> None:
+        self.nodes.pop(addr, None)
+
+    def set_link(self, src: Addr, dst: Addr, spec: FaultSpec) -> None:
+        self.links[(src, dst)] = FaultInjector(spec)
+
+    def _post(self, data: bytes, src: Addr, dst: Addr) -> None:
+        inj = self.links.get((src, dst), self.default)
+        for t in inj.schedule(self.now):
+            self._n += 1
+            heapq.heappush(self._queue, (t + self.latency, self._n, data, src, dst))
+
+    def _collect(self) -> None:
+        for addr, eng in list(self.nodes.items()):
+            if addr in self.down:
+                continue
+            for data, dest in eng.datagrams_to_send(self.now):
+                self.wire_bytes += len(data)
+                if dest is None:
+                    for other in self.nodes:
+                        if other != addr:
+                            self._post(data, addr, other)
+                else:
+                    self._post(data, addr, dest)
+
+    def step(self, until: float) -> bool:
+        """Advance to the next delivery or timer (not beyond ``until``); False when idle."""
+        self._collect()
+        t = until
+        if self._queue:
+            t = min(t, self._queue[0][0])
+        for addr, eng in self.nodes.items():
+            if addr in self.down:
+                continue
+            nt = eng.next_timer()
+            if nt is not None:
+                t = min(t, max(nt, self.now))
+        if t > until:
+            return False
+        self.now = max(self.now, t)
+        while self._queue and self._queue[0][0] <= self.now:
+            _, _, data, src, dst = heapq.heappop(self._queue)
+            eng = self.nodes.get(dst)
+            if eng is None or dst in self.down:
+                continue
+            if self.tap is not None:
+                self.tap(self.now, src, dst, data)
+            eng.receive_datagram(data, src, self.now)
+            self.delivered += 1
+        for addr, eng in self.nodes.items():
+            if addr in self.down:
+                continue
+            nt = eng.next_timer()
+            if nt is not None and nt <= self.now:
+                eng.handle_timer(self.now)
+        self._collect()
+        return self.now < until
+
+    def run(self, until: float, max_steps: int = 10_000_000) -> None:
+        """Run until ``until`` (fake seconds)."""
+        stuck = 0
+        for _ in range(max_steps):
+            before = (self.now, self.delivered)
+            if not self.step(until):
+                break
+            stuck = stuck + 1 if (self.now, self.delivered) == before else 0
+            if stuck > 1000:
+                raise RuntimeError(f"SimNet: a timer at t={self.now} never advances")
+        self.now = max(self.now, until)
+        self._collect()
+
+    def run_for(self, seconds: float) -> None:
+        self.run(self.now + seconds)

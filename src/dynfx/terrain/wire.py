@@ -1,0 +1,113 @@
+"""Between the host matrix and the dynfx.dis PDU models (no codec here: dynfx.dis encodes).
+
+Also the terrain manager's paging of replies, which is how hole repair stays inside the thesis's
+PDU formats (docs/terrain.md, "Reconciliation"):
+
+- a Reply Object answering a Request Object whose only bounds are sequence numbers lists, oldest
+  first, the newest current record *before* the requested range, every current record in it, and
+  the oldest current record *after* it -- a chain of sequence numbers with nothing current between
+  neighbours, so the requester learns which missing numbers were superseded;
+- when no record precedes the range the chain starts with the host's head record instead, which
+  is out of order and tells the requester that nothing current lies below the next record;
+- pages overlap by one record, so a page that is lost leaves an unproven gap that the requester
+  asks for again, and a page that arrives proves its own stretch.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Sequence
+
+from dynfx.dis import CreateModify, Deletion, SequenceRecord
+from dynfx.terrain.matrix import HostKey, Record, tombstone
+from dynfx.terrain.seqspace import wire
+
+REPLY_HEAD = 16  # Reply Object: header 12 + padding 2 + count 2
+REPLY_RECORD = 80
+LIST_HEAD = 16  # Request/Reply ID: header 12 + count 2 + padding 2
+LIST_ENTRY = 8
+
+
+def to_create_modify(rec: Record) -> CreateModify:
+    return CreateModify(
+        sequence=SequenceRecord(rec.owner[0], rec.owner[1], wire(rec.seq)),
+        object_id=rec.object_id,
+        object_type=rec.object_type,
+        object_material=rec.object_material,
+        location=rec.location,
+        orientation=rec.orientation,
+        height=rec.height,
+        length=rec.length,
+        width=rec.width,
+        appearance=rec.appearance,
+    )
+
+
+def to_deletion(rec: Record) -> Deletion:
+    return Deletion(
+        sequence=SequenceRecord(rec.owner[0], rec.owner[1], wire(rec.seq)),
+        object_id=rec.object_id,
+        location=rec.location,
+    )
+
+
+def from_create_modify(pdu: CreateModify, seq: int, time: int = 0) -> Record:
+    """A record from a Create/Modify (or a Reply Object record) whose extended number is ``seq``."""
+    return Record(
+        owner=(pdu.sequence.site, pdu.sequence.host),
+        seq=seq,
+        object_id=pdu.object_id,
+        object_type=pdu.object_type,
+        object_material=pdu.object_material,
+        location=tuple(pdu.location),  # type: ignore[arg-type]
+        orientation=tuple(pdu.orientation),  # type: ignore[arg-type]
+        height=tuple(pdu.height),  # type: ignore[arg-type]
+        length=tuple(pdu.length),  # type: ignore[arg-type]
+        width=tuple(pdu.width),  # type: ignore[arg-type]
+        appearance=pdu.appearance,
+        time=time,
+    )
+
+
+def from_deletion(pdu: Deletion, seq: int, time: int = 0) -> Record:
+    return tombstone(
+        (pdu.sequence.site, pdu.sequence.host),
+        seq,
+        pdu.object_id,
+        (pdu.location[0], pdu.location[1], pdu.location[2]),
+        time,
+    )
+
+
+def records_per_page(max_datagram: int) -> int:
+    """How many 80-byte records one Reply Object may carry within ``max_datagram`` bytes."""
+    return max(2, (max_datagram - REPLY_HEAD) // REPLY_RECORD)
+
+
+def entries_per_page(max_datagram: int) -> int:
+    return max(1, (max_datagram - LIST_HEAD) // LIST_ENTRY)
+
+
+def overlapping_pages(chain: Sequence[Record], per_page: int) -> list[list[Record]]:
+    """``chain`` cut into pages of at most ``per_page`` records, neighbours sharing one record."""
+    if not chain:
+        return []
+    pages: list[list[Record]] = []
+    i = 0
+    step = max(1, per_page - 1)
+    while True:
+        pages.append(list(chain[i : i + per_page]))
+        if i + per_page >= len(chain):
+            return pages
+        i += step
+
+
+def heads_entries(heads: Sequence[tuple[HostKey, int]]) -> list[SequenceRecord]:
+    return [SequenceRecord(k[0], k[1], wire(h)) for k, h in heads]
+
+
+def dis_timestamp(now_wall: float | None = None) -> int:
+    """A relative DIS timestamp (bits 31..1: time past the hour in 3600/2^31 s units, bit 0 = 0)."""
+    t = (_time.time() if now_wall is None else now_wall) % 3600.0
+    units = int(t * (2**31) / 3600.0) & 0x7FFFFFFF
+    return units << 1

@@ -9,8 +9,10 @@ uploads them in that order; OpenGL rasterises the instances of one draw call in 
 blending is a correct back-to-front composite between puffs. (Within one classic puff, the three
 octagons cross each other; like the thesis's Performer puff, their fragments blend in strip order.)
 
-The shader computes the light exactly as :func:`dynfx.clouds.puff.shade` (fixed-function model,
-two-sided, PFTE_BLEND texture blend) and reads the scene's fog from the shader inputs that
+The vertex shader computes the light as :func:`dynfx.clouds.puff.shade` does (fixed-function model,
+two-sided, PFTE_BLEND texture blend): exact per polygon for the classic form, at the four corners of
+the sprite, whose normals bulge towards the eye like the sphere it stands for. Everything per
+fragment is one texture fetch and the blend (the software renderer is fill-bound). It reads the scene's fog from the shader inputs that
 :func:`dynfx.viewer.atmosphere.apply_atmosphere` sets on ``render``.
 
 :class:`NodePerPuff` draws the same puffs the Performer way, one scene node per puff with
@@ -46,39 +48,6 @@ uniform mat4 p3d_ProjectionMatrix;
 uniform mat4 p3d_ModelViewMatrixInverse;
 uniform samplerBuffer puff_data;
 uniform int sprite;
-in vec4 p3d_Vertex;
-in vec3 p3d_Normal;
-in vec2 p3d_MultiTexCoord0;
-out vec2 uv;
-out vec2 corner;
-out vec3 normal_model;
-out vec3 pos_view;
-void main() {
-    vec4 d = texelFetch(puff_data, gl_InstanceID);
-    uv = p3d_MultiTexCoord0;
-    corner = p3d_Vertex.xy;
-    if (sprite == 1) {
-        vec4 c = p3d_ModelViewMatrix * vec4(d.xyz, 1.0);
-        c.xy += p3d_Vertex.xy * d.w;
-        pos_view = c.xyz;
-        normal_model = vec3(0.0, 0.0, 1.0);
-        gl_Position = p3d_ProjectionMatrix * c;
-    } else {
-        vec4 p = vec4(d.xyz + p3d_Vertex.xyz * d.w, 1.0);
-        pos_view = (p3d_ModelViewMatrix * p).xyz;
-        normal_model = p3d_Normal;
-        gl_Position = p3d_ModelViewProjectionMatrix * p;
-    }
-}
-"""
-
-_FRAG = """
-#version 330
-uniform sampler2D p3d_Texture0;
-uniform mat4 p3d_ModelViewMatrixInverse;
-uniform vec4 fog_color;
-uniform vec2 fog_range;  // start, end (metres from the eye)
-uniform int sprite;
 uniform vec3 puff_ambient;
 uniform vec3 puff_diffuse;
 uniform float puff_alpha;
@@ -89,38 +58,69 @@ uniform vec3 sun_dir;
 uniform int two_sided;
 uniform int texture_only;
 uniform int fog_on;
+uniform vec2 fog_range;  // start, end (metres from the eye)
+in vec4 p3d_Vertex;
+in vec3 p3d_Normal;
+in vec2 p3d_MultiTexCoord0;
+out vec2 uv;
+out vec3 lit_front;
+out vec3 lit_back;
+out float fog_f;
+vec3 light(vec3 n) {
+    return clamp((model_ambient + sun_ambient) * puff_ambient
+                 + max(dot(n, sun_dir), 0.0) * sun_color * puff_diffuse, 0.0, 1.0);
+}
+void main() {
+    vec4 d = texelFetch(puff_data, gl_InstanceID);
+    uv = p3d_MultiTexCoord0;
+    vec3 pos_view;
+    if (sprite == 1) {
+        vec4 c = p3d_ModelViewMatrix * vec4(d.xyz, 1.0);
+        c.xy += p3d_Vertex.xy * d.w;
+        pos_view = c.xyz;
+        gl_Position = p3d_ProjectionMatrix * c;
+        // the sprite is lit as the sphere it stands for: corner normals bulge towards the eye
+        vec3 nv = normalize(vec3(0.7 * p3d_Vertex.xy, 0.5));
+        lit_front = light(normalize(mat3(p3d_ModelViewMatrixInverse) * nv));
+        lit_back = lit_front;
+    } else {
+        vec4 p = vec4(d.xyz + p3d_Vertex.xyz * d.w, 1.0);
+        pos_view = (p3d_ModelViewMatrix * p).xyz;
+        gl_Position = p3d_ModelViewProjectionMatrix * p;
+        // one normal per polygon: the light is exact per vertex; two-sided turns it round
+        lit_front = light(p3d_Normal);
+        lit_back = two_sided == 1 ? light(-p3d_Normal) : lit_front;
+    }
+    if (texture_only == 1) {
+        lit_front = vec3(-1.0);
+    }
+    fog_f = 1.0;
+    if (fog_on == 1) {
+        fog_f = clamp((fog_range.y - length(pos_view)) / max(fog_range.y - fog_range.x, 1e-3), 0.0, 1.0);
+    }
+}
+"""
+
+_FRAG = """
+#version 330
+uniform sampler2D p3d_Texture0;
+uniform float puff_alpha;
+uniform vec4 fog_color;
 in vec2 uv;
-in vec2 corner;
-in vec3 normal_model;
-in vec3 pos_view;
+in vec3 lit_front;
+in vec3 lit_back;
+in float fog_f;
 out vec4 frag;
 void main() {
     vec4 tex = texture(p3d_Texture0, uv);
-    vec3 n;
-    if (sprite == 1) {
-        // the sprite is lit as the sphere it stands for: its normal bulges towards the eye
-        float r2 = min(dot(corner, corner), 1.0);
-        vec3 nv = vec3(corner, sqrt(1.0 - r2));
-        n = normalize(mat3(p3d_ModelViewMatrixInverse) * nv);
-    } else {
-        n = normalize(normal_model);
-        if (two_sided == 1 && !gl_FrontFacing) n = -n;
-    }
     vec4 c;
-    if (texture_only == 1) {
-        c = tex;
+    if (lit_front.r < 0.0) {
+        c = tex;  // the texture alone
     } else {
-        vec3 lit = clamp((model_ambient + sun_ambient) * puff_ambient
-                         + max(dot(n, sun_dir), 0.0) * sun_color * puff_diffuse, 0.0, 1.0);
-        c = vec4(lit * (1.0 - tex.rgb) + tex.rgb, puff_alpha * tex.a);
+        vec3 lit = gl_FrontFacing ? lit_front : lit_back;
+        c = vec4(lit * (1.0 - tex.rgb) + tex.rgb, puff_alpha * tex.a);  // PFTE_BLEND, white
     }
-    if (fog_on == 1) {
-        float dist = length(pos_view);
-        float f = clamp((fog_range.y - dist) / max(fog_range.y - fog_range.x, 1e-3), 0.0, 1.0);
-        c.rgb = mix(fog_color.rgb, c.rgb, f);
-    }
-    if (c.a < 0.004) discard;
-    frag = c;
+    frag = vec4(mix(fog_color.rgb, c.rgb, fog_f), c.a);
 }
 """
 

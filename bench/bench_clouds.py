@@ -1,0 +1,241 @@
+"""Clouds benchmark: the thesis's Table 5 scenes on this machine's renderer, against the Performer way.
+
+Scenes (uniform distribution, scale 10): 1 puff (1 row, depth 1), 50 puffs (3 rows, depth 3),
+200 puffs (5 rows, depth 5), 200 puffs (4 rows, depth 10), each as a still view with the whole cloud
+in view and as a drive through the middle (the worst frame rate of the drive is the thesis's column).
+Contenders, measured in the same run and the same window:
+
+- ``instanced_sprite``: :class:`dynfx.viewer.puffs.PuffField`, sprite form, one instanced draw;
+- ``instanced_classic``: the same with the thesis's three-octagon puff;
+- ``node_per_puff`` (the baseline): :class:`dynfx.viewer.puffs.NodePerPuff`, one scene node per
+  puff (the thesis's pfDCS per puff sharing one pfGeode), fixed-function state, Panda3D's
+  back-to-front transparent bin.
+
+Then the puff count at which each contender's still view falls to 10 frames/s (the thesis:
+"clouds with over 50 puffs cannot be displayed completely at ... 10 frames per second").
+
+Timing: llvmpipe renders asynchronously, so frames are timed in segments that end with a read-back
+of the frame (which waits for the rendering); the read-back is part of every contender's time.
+Prints one JSON document. ``--full`` runs more frames, a finer 10 frames/s search and 1280x720
+(the default size too); ``--size`` overrides.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+THESIS = [  # puffs, rows, depth, still frames/s, worst frames/s driving through (Table 5)
+    (1, 1, 1, 20.0, 10.0),
+    (50, 3, 3, 10.0, 4.0),
+    (200, 5, 5, 5.0, 2.5),
+    (200, 4, 10, 6.7, 2.0),
+]
+
+
+def _open(size: tuple[int, int]) -> Any:
+    from panda3d.core import loadPrcFileData
+
+    from dynfx.viewer.shell import has_display
+
+    w, h = size
+    lines = [
+        f"win-size {w} {h}",
+        "window-type offscreen",
+        "audio-library-name null",
+        "sync-video false",
+        "framebuffer-alpha false",
+        "notify-level error",
+        "textures-power-2 none",
+    ]
+    if not has_display():
+        lines.append("load-display p3headlessgl")
+    loadPrcFileData("bench", "\n".join(lines))
+    from direct.showbase.ShowBase import ShowBase
+
+    base = ShowBase()
+    base.disableMouse()
+    base.camLens.setFov(60)
+    base.camLens.setNearFar(0.5, 250_000)
+    return base
+
+
+class Bench:
+    def __init__(self, base: Any, segment: int) -> None:
+        from panda3d.core import PNMImage
+
+        from dynfx.clouds.atmosphere import Atmosphere
+        from dynfx.viewer.atmosphere import StratusNode
+        from dynfx.viewer.puffs import load_puff_texture
+
+        self.base = base
+        self.segment = segment
+        self.texture = load_puff_texture()
+        self.atmosphere = Atmosphere()
+        self.ground = StratusNode(base.render, self.atmosphere)
+        self._img = PNMImage()
+
+    def _finish(self) -> None:
+        self.base.win.getScreenshot(self._img)  # waits until the frame is really drawn
+
+    def _segment_ms(self, frames: int, before_frame: Any) -> float:
+        t0 = time.perf_counter()
+        for i in range(frames):
+            before_frame(i)
+            self.base.graphicsEngine.renderFrame()
+        self._finish()
+        return (time.perf_counter() - t0) * 1000.0 / frames
+
+    def scene(
+        self, contender: str, n: int, rows: int, depth: int, still: int, drive: int
+    ) -> dict[str, float]:
+        from dynfx.clouds.cloudfile import CloudDesign
+        from dynfx.clouds.distributions import Distribution
+        from dynfx.viewer.atmosphere import apply_atmosphere
+        from dynfx.viewer.cloudmodeler import cloud_altitude, frame_eye
+        from dynfx.viewer.puffs import NodePerPuff, PuffField
+
+        design = CloudDesign(puff_count=n, scale=10.0).with_distribution(
+            Distribution.UNIFORM, depth, rows
+        )
+        centres, sizes = design.puffs()
+        centres = centres + np.array([0.0, 0.0, cloud_altitude(design)])
+        start = frame_eye(design)
+        cam = self.base.camera
+        eye = np.array(start.pos)
+        cam.setPosHpr(*start.pos, 0, 0, 0)
+        apply_atmosphere(self.base, self.atmosphere, start.pos[2])
+        if contender == "node_per_puff":
+            field: Any = NodePerPuff(self.base.render, self.texture, form="classic")
+            field.update(centres, sizes)
+
+            def place(pos: np.ndarray) -> None:
+                cam.setPos(*pos)  # Panda3D's cull re-sorts the nodes back to front every frame
+        else:
+            field = PuffField(self.base.render, n, self.texture, form=contender.split("_")[1])
+
+            def place(pos: np.ndarray) -> None:
+                cam.setPos(*pos)
+                field.update(
+                    centres, sizes, design.material, design.light, eye=pos
+                )  # sort + upload
+
+        for _ in range(3):  # shaders compiled, textures uploaded
+            place(eye)
+            self.base.graphicsEngine.renderFrame()
+        self._finish()
+        still_ms = self._segment_ms(still, lambda i: place(eye))
+        # drive straight through the middle, from the framing view to as far beyond the cloud
+        far = eye + np.array([0.0, 2.0 * abs(eye[1]), 0.0])
+        path = [eye + (far - eye) * (k / max(drive - 1, 1)) for k in range(drive)]
+        seg_ms = []
+        for s0 in range(0, drive, self.segment):
+            chunk = path[s0 : s0 + self.segment]
+            seg_ms.append(self._segment_ms(len(chunk), lambda i, c=chunk: place(c[i])))
+        field.remove()
+        drive_mean = sum(seg_ms) / len(seg_ms)
+        return {
+            "still_fps": round(1000.0 / still_ms, 2),
+            "drive_worst_fps": round(1000.0 / max(seg_ms), 2),
+            "drive_mean_fps": round(1000.0 / drive_mean, 2),
+            "triangles": int(n * (2 if contender == "instanced_sprite" else 18)),
+        }
+
+    def ten_fps_puffs(
+        self, contender: str, frames: int, limit: int, bisect_steps: int
+    ) -> dict[str, Any]:
+        """Largest puff count (uniform, 5 rows, depth 10) whose still view holds 10 frames/s."""
+
+        def fps(n: int) -> float:
+            return self.scene(contender, n, 5, 10, frames, 1)["still_fps"]
+
+        n, good, bad = 200, None, None
+        tried: dict[int, float] = {}
+        while n <= limit:
+            tried[n] = fps(n)
+            if tried[n] >= 10.0:
+                good, n = n, n * 2
+            else:
+                bad = n
+                break
+        if good is not None and bad is not None:
+            for _ in range(bisect_steps):
+                mid = int(round(math.sqrt(good * bad) / 100.0)) * 100
+                if mid in (good, bad):
+                    break
+                tried[mid] = fps(mid)
+                good, bad = (mid, bad) if tried[mid] >= 10.0 else (good, mid)
+        return {
+            "holds_10fps_up_to": good,
+            "falls_below_at": bad,
+            "limit_reached": bad is None,
+            "tried": {str(k): v for k, v in sorted(tried.items())},
+        }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--full", action="store_true", help="more frames, finer search")
+    ap.add_argument("--size", default="1280x720", help="window size WxH (default 1280x720)")
+    args = ap.parse_args(argv)
+    w, h = (int(v) for v in args.size.lower().split("x"))
+    still, drive, segment = (60, 120, 6) if args.full else (12, 36, 6)
+    limit, steps = (819_200, 4) if args.full else (204_800, 1)
+    base = _open((w, h))
+    bench = Bench(base, segment)
+    gsg = base.win.getGsg()
+    contenders = ["instanced_sprite", "instanced_classic", "node_per_puff"]
+    scenes = []
+    for n, rows, depth, t_still, t_drive in THESIS:
+        row: dict[str, Any] = {
+            "puffs": n,
+            "rows": rows,
+            "depth": depth,
+            "thesis_still_fps": t_still,
+            "thesis_drive_worst_fps": t_drive,
+        }
+        for c in contenders:
+            row[c] = bench.scene(c, n, rows, depth, still, drive)
+        base_still = row["node_per_puff"]["still_fps"]
+        base_drive = row["node_per_puff"]["drive_worst_fps"]
+        row["ratio_vs_baseline"] = {
+            c: {
+                "still": round(row[c]["still_fps"] / base_still, 2),
+                "drive_worst": round(row[c]["drive_worst_fps"] / base_drive, 2),
+            }
+            for c in contenders[:2]
+        }
+        row["ratio_vs_thesis"] = {
+            "still": round(row["instanced_sprite"]["still_fps"] / t_still, 1),
+            "drive_worst": round(row["instanced_sprite"]["drive_worst_fps"] / t_drive, 1),
+        }
+        scenes.append(row)
+    ten = {
+        c: bench.ten_fps_puffs(c, max(6, still // 2), limit, steps)
+        for c in ("instanced_sprite", "node_per_puff")
+    }
+    ten["thesis"] = {"holds_10fps_up_to": 50}
+    doc = {
+        "bench": "clouds",
+        "renderer": f"{gsg.getDriverVendor()} {gsg.getDriverRenderer()} {gsg.getDriverVersion()}",
+        "size": [w, h],
+        "full": bool(args.full),
+        "frames": {"still": still, "drive": drive, "segment": segment},
+        "baseline": "node_per_puff (one scene node per puff, the Performer way)",
+        "scenes": scenes,
+        "ten_fps_puff_count": ten,
+    }
+    base.destroy()
+    json.dump(doc, sys.stdout, indent=1)
+    sys.stdout.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -106,8 +106,10 @@ class EntityState:
         _check.uint(self, "appearance", self.appearance, 32)
         if not isinstance(self.dead_reckoning, DeadReckoning):
             raise FieldError("EntityState.dead_reckoning: expected DeadReckoning")
+        if isinstance(self.marking, str | bytes):  # convenience: ASCII text
+            object.__setattr__(self, "marking", Marking(1, self.marking))
         if not isinstance(self.marking, Marking):
-            raise FieldError("EntityState.marking: expected Marking")
+            raise FieldError("EntityState.marking: expected Marking or text")
         _check.uint(self, "capabilities", self.capabilities, 32)
         _check.tuple_of(
             self,

@@ -1,0 +1,86 @@
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+
+from dynfx.dis import (
+    CreateModify,
+    Decoded,
+    EntityState,
+    ReplyObject,
+    SequenceRecord,
+    decode_datagram,
+    encode_pdu,
+)
+from dynfx.dis.batch import decode_reply_objects, encode_reply_objects
+from dynfx.dis.paging import page_reply_object
+
+
+def records(n: int) -> list[CreateModify]:
+    rng = np.random.default_rng(3)
+    return [
+        CreateModify(
+            SequenceRecord(1, 2, i % 65536),
+            i % 65536,
+            int(rng.integers(0, 11)),
+            int(rng.integers(0, 12)),
+            tuple(rng.normal(0, 5000, 3)),
+            tuple(rng.normal(0, 1, 3)),
+            tuple(sorted(rng.normal(0, 3, 2))),
+            tuple(sorted(rng.normal(0, 3, 2))),
+            tuple(sorted(rng.normal(0, 3, 2))),
+            int(rng.integers(0, 7)),
+        )  # fmt: skip
+        for i in range(n)
+    ]
+
+
+def test_batch_agrees_with_the_object_decoder() -> None:
+    recs = records(100)
+    grams = [encode_pdu(p) for p in page_reply_object(recs)]
+    grams.append(
+        encode_pdu(EntityState((1, 1, 1))) + encode_pdu(ReplyObject(tuple(recs[:3])))
+    )  # a bundle
+    arrays = decode_reply_objects(grams)
+    objs = [
+        r
+        for g in grams
+        for it in decode_datagram(g)
+        if isinstance(it, Decoded) and isinstance(it.pdu, ReplyObject)
+        for r in it.pdu.records
+    ]
+    assert len(arrays) == len(objs) == 103 and arrays.errors == []
+    for i in (0, 17, 18, 99, 102):
+        r = objs[i]
+        assert (arrays.site[i], arrays.host[i], arrays.number[i]) == (
+            r.sequence.site,
+            r.sequence.host,
+            r.sequence.number,
+        )
+        assert (arrays.object_id[i], arrays.object_type[i], arrays.object_material[i], arrays.appearance[i]) == (
+            r.object_id, r.object_type, r.object_material, r.appearance)  # fmt: skip
+        assert arrays.location[i].tolist() == list(r.location)
+        assert arrays.orientation[i].tolist() == list(r.orientation)
+        assert arrays.height[i].tolist() == list(r.height) and arrays.width[i].tolist() == list(
+            r.width
+        )
+    assert arrays.location.dtype == np.float64 and arrays.location.dtype.byteorder in "=|<"
+    assert arrays.location.flags.c_contiguous
+
+
+def test_batch_skips_bad_pdus_and_counts_them() -> None:
+    good = encode_pdu(ReplyObject(tuple(records(2))))
+    bad = bytearray(good)
+    struct.pack_into(">H", bad, 14, 7)
+    arrays = decode_reply_objects([good, bytes(bad), good[:50], b"\x01"])
+    assert len(arrays) == 2 and [e.kind for e in arrays.errors] == ["count", "length"]
+
+
+def test_batch_encode_round_trip_and_paging() -> None:
+    recs = records(40)
+    arrays = decode_reply_objects([encode_pdu(p) for p in page_reply_object(recs)])
+    pdus = encode_reply_objects(arrays, max_bytes=1472)
+    assert [len(p) for p in pdus] == [16 + 80 * 18, 16 + 80 * 18, 16 + 80 * 4]
+    assert pdus == [encode_pdu(p) for p in page_reply_object(recs)]
+    assert len(decode_reply_objects([]).location) == 0

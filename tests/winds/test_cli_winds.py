@@ -135,3 +135,26 @@ def test_bad_cloud_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
 def test_negative_dt_is_refused_by_the_parser(small_cloud: Path) -> None:
     r = run_cli("winds", "-r", str(small_cloud), "--headless", "--duration", "1", "--dt", "-1")
     assert r.returncode == 2 and "--dt" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_at_places_the_first_clouds(small_cloud: Path, tmp_path: Path) -> None:
+    p = tmp_path / "at.csv"
+    argv = headless(
+        small_cloud, "--at", "100", "200", "1500", "--at", "9000", "9000", "2500", "--trace", str(p)
+    )
+    assert main(argv) == 0
+    tr = read_trace(p)
+    first = tr["step"] == 0
+    xyz = np.column_stack([tr["x"], tr["y"], tr["z"]])[first]
+    assert xyz[0].tolist() == [100.0, 200.0, 1500.0] and xyz[1].tolist() == [9000.0, 9000.0, 2500.0]
+    assert tr["cell"][first][:2].tolist() == [0, 9]
+
+
+def test_more_placed_clouds_than_the_world_holds(
+    small_cloud: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = headless(small_cloud)
+    for _ in range(51):
+        argv += ["--at", "1", "1", "1000"]
+    assert main(argv) == 2
+    assert "--at" in capsys.readouterr().err

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +12,6 @@ from dynfx.errors import UserError
 from dynfx.winds.weather import EARTH_RADIUS, WorldMapping, load_wind, standard_height
 
 FIXTURES = Path(__file__).resolve().parents[1] / "data" / "winds"
-sys.path.insert(0, str(FIXTURES))
 spec = importlib.util.spec_from_file_location("make_fixtures", FIXTURES / "make_fixtures.py")
 assert spec and spec.loader
 fx = importlib.util.module_from_spec(spec)

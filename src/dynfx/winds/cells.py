@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from dynfx.winds.convergence import Convergence, vertical_motion
+from dynfx.winds.convergence import Convergence
 from dynfx.winds.field import FloatArray, IntArray, World
 
 THESIS_SPEED = (5.0, 25.0, 5.0, 5.0, 20.0, 10.0, 10.0, 10.0, 10.0, 35.0)

@@ -189,3 +189,52 @@ def test_every_panel_button_is_a_modeler_key_sequence():
             keys = tuple(seq.split())
             assert keys in SEQUENCES or (len(keys) == 1 and keys[0] in UNDO_KEYS), seq
             assert keys not in PREFIXES
+
+
+PANEL_PROBE = textwrap.dedent(
+    """
+    import json, sys
+    from pathlib import Path
+    from dynfx.viewer.cloudmodeler import CloudModelerTool
+    from dynfx.viewer.shell import ViewerOptions, run_tool
+
+    out = Path(sys.argv[1])
+
+    class Probe(CloudModelerTool):
+        frame = 0
+        def simulate(self, t, dt):
+            super().simulate(t, dt)
+            self.frame += 1
+            clicks = {1: "puffs:100", 2: "distribution:uni 4x3", 6: "opacity:+"}
+            if self.frame in clicks:
+                self.panel_buttons[clicks[self.frame]].commandFunc(None)  # a mouse click
+        def on_exit(self):
+            d = self.modeler.design
+            out.write_text(json.dumps({"panel": not self.panel.isHidden(), "count": d.puff_count,
+                "distribution": d.distribution.value, "rows": d.rows, "depth": d.depth,
+                "alpha": d.material.alpha}))
+
+    opts = ViewerOptions(offscreen=True, frames=12, size=(320, 180))
+    sys.exit(run_tool(Probe(Path(sys.argv[2]), panel=True), opts))
+    """
+)
+
+
+def test_mouse_panel_buttons_drive_the_same_controls(tmp_path):
+    out = tmp_path / "panel.json"
+    r = subprocess.run(
+        [sys.executable, "-c", PANEL_PROBE, str(out), str(tmp_path / "c.json")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    state = json.loads(out.read_text())
+    assert state["panel"] is True
+    assert (state["count"], state["distribution"], state["rows"], state["depth"]) == (
+        100,
+        "uniform",
+        4,
+        3,
+    )
+    assert state["alpha"] == pytest.approx(0.7)

@@ -24,7 +24,7 @@ from dynfx.viewer.shell import Tool, ViewerApp
 CLOUD_BASE_M = 300.0  # the lowest puff's bottom floats this high above the ground
 FOV_DEG = 60.0
 PANEL_KEY = "tab"
-PANEL_LEFT = 0.52  # the panel covers the window right of this x (-1..1); the mouse eye ignores it
+PANEL_LEFT = 0.45  # the panel covers the window right of this x (-1..1); the mouse eye ignores it
 
 # The mouse panel: (label, [(button text, key sequence)]). Every sequence is one of the modeler's.
 PANEL: list[tuple[str, list[tuple[str, str]]]] = [
@@ -87,12 +87,12 @@ PANEL: list[tuple[str, list[tuple[str, str]]]] = [
     ),
     (
         "puffs",
-        [(str(n), f"c f{i + 1}") for i, n in enumerate(PUFF_COUNTS)][::3] + [("200", "c f10")],
+        [(str(PUFF_COUNTS[i]), f"c f{i + 1}") for i in (0, 3, 5, 7, 9)],
     ),
-    ("scale", [(f"{s:g}", f"s f{i + 1}") for i, s in enumerate(SCALES)][::3] + [("200", "s f10")]),
+    ("scale", [(f"{SCALES[i]:g}", f"s f{i + 1}") for i in (0, 3, 5, 7, 9)]),
     (
         "distribution",
-        [("uni 4x3", "u 4 f3"), ("normal 3", "n f3"), ("normal 10", "n f10"), ("sym 10", "z f10")],
+        [("uni 4x3", "u 4 f3"), ("norm 3", "n f3"), ("norm 10", "n f10"), ("sym 10", "z f10")],
     ),
     (
         "stratus",
@@ -225,7 +225,7 @@ class CloudModelerTool(Tool):
         frame = DirectFrame(
             parent=base.a2dTopRight,
             frameColor=(0, 0, 0, 0.45),
-            frameSize=(-0.86, 0.0, -0.09 * len(PANEL) - 0.06, 0.0),
+            frameSize=(-1.0, 0.0, -0.09 * len(PANEL) - 0.06, 0.0),
             pos=(-0.02, 0, -0.42),
         )
         self.panel_buttons: dict[str, Any] = {}
@@ -235,22 +235,25 @@ class CloudModelerTool(Tool):
                 parent=frame,
                 text=label,
                 scale=0.035,
-                pos=(-0.84, 0, z),
+                pos=(-0.98, 0, z),
                 text_align=0,
                 text_fg=(1, 1, 1, 1),
                 frameColor=(0, 0, 0, 0),
             )
-            for i, (text, seq) in enumerate(buttons):
+            x = -0.64
+            for text, seq in buttons:
+                width = 0.0155 * len(text) + 0.03
                 b = DirectButton(
                     parent=frame,
                     text=text,
                     scale=0.032,
-                    pos=(-0.48 + 0.082 * i + (0.0 if len(buttons) <= 6 else 0), 0, z),
+                    pos=(x + width / 2, 0, z),
                     command=self.press_sequence,
                     extraArgs=[seq],
                     pad=(0.2, 0.15),
                 )
                 self.panel_buttons[f"{label}:{text}"] = b
+                x += width + 0.012
         return frame
 
     def press_sequence(self, seq: str) -> None:

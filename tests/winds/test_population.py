@@ -191,3 +191,16 @@ def test_pack_puffs_orders_clouds_back_to_front_with_their_puffs() -> None:
         rows = out[slot * 5 : (slot + 1) * 5]
         assert rows[:, :3] == pytest.approx(pos[cloud] + offs)
         assert rows[:, 3].tolist() == sizes.tolist()
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31), dt=st.floats(0.01, 20.0), steps=st.integers(1, 30))
+def test_every_cloud_is_always_inside_the_world(seed: int, dt: float, steps: int) -> None:
+    p = MotionParams(seed=seed)
+    s = initial_state(p, 60)
+    for _ in range(steps):
+        s = step(p, s, dt)
+        assert s.count == 60
+        assert not p.world.outside(s.position).any()
+        assert np.all(s.cell >= 0) and np.all(s.cell <= 9)
+        assert np.all(np.isfinite(s.velocity))

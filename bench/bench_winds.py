@@ -164,6 +164,43 @@ SCENES = {
 }
 
 
+def plot_behaviours(path: Path) -> dict[str, Any]:
+    """Plot the thesis's behaviours from headless traces (speed across 9 -> 8, rise at 2|3 and 6|7)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dynfx.clouds.cloudfile import CloudDesign
+    from dynfx.winds.scenario import make_scenario
+    from dynfx.winds.trace import simulate
+
+    c, s = CloudDesign(puff_count=50, scale=40.0).puffs()
+    starts = [(9500.0, 7500.0, 1500.0), (5900.0, 1000.0, 1500.0), (3900.0, 6000.0, 1500.0)]
+    sc = make_scenario(c, s, at=starts)
+    rows = [
+        (st.time, st.position[:3].copy(), st.velocity[:3].copy())
+        for st in simulate(sc.params, sc.state, 0.5, 1800)
+    ]
+    t = np.array([r[0] for r in rows])
+    pos = np.array([r[1] for r in rows])
+    vel = np.array([r[2] for r in rows])
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9.6, 3.6), dpi=100)
+    k = t <= 120
+    a.plot(t[k], np.hypot(vel[k, 0, 0], vel[k, 0, 1]), color="tab:red")
+    a.axhline(35, ls=":", color="grey")
+    a.axhline(10, ls=":", color="grey")
+    a.set(title="cell 9 -> 8: speed (m/s)", xlabel="time (s)")
+    for i, name in ((1, "2|3"), (2, "6|7")):
+        b.plot(t, pos[:, i, 2], label=f"cloud at {name}")
+    b.axhline(4000, ls=":", color="grey")
+    b.set(title="opposing winds: height (m)", xlabel="time (s)")
+    b.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path)
+    return {"plot": str(path)}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -172,6 +209,9 @@ def main() -> int:
         help="full size: more repeats and frames, 1000 x 1000 puffs too",
     )
     ap.add_argument("--no-scenes", action="store_true", help="skip the rendered scenes")
+    ap.add_argument(
+        "--plot", type=Path, metavar="PNG", help="also plot the thesis's behaviours from traces"
+    )
     args = ap.parse_args()
     repeats = 15 if args.full else 5
     sizes = [(200, 5), (100, 10), (1000, 10), (10_000, 10), (100_000, 10)]
@@ -199,6 +239,8 @@ def main() -> int:
                 for view in ours
             }
         out["scenes"] = {"size": size, "frames": frames, "results": scenes}
+    if args.plot is not None:
+        out.update(plot_behaviours(args.plot))
     print(json.dumps(out, indent=1))
     return 0
 

@@ -242,3 +242,20 @@ def test_data_that_does_not_cover_the_world() -> None:
         load_wind(FIXTURES / "small.nc", mapping=WorldMapping(scale=3.0))
     with pytest.raises(UserError, match="does not cover the world"):
         load_wind(FIXTURES / "small.grib2", mapping=WorldMapping(origin=(1e6, 0.0)))
+
+
+def test_reading_grib_leaves_no_index_file_beside_the_data(tmp_path: Path) -> None:
+    copy = tmp_path / "w.grib2"
+    copy.write_bytes((FIXTURES / "small.grib2").read_bytes())
+    load_wind(copy)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.grib2"]
+
+
+def test_fixtures_are_what_the_generator_writes(tmp_path: Path) -> None:
+    import xarray as xr
+
+    fx.write_netcdf(tmp_path / "small.nc")
+    with xr.open_dataset(tmp_path / "small.nc") as a, xr.open_dataset(FIXTURES / "small.nc") as b:
+        assert np.array_equal(a["ua"].values, b["ua"].values) and np.array_equal(
+            a["va"].values, b["va"].values
+        )

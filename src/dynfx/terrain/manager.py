@@ -7,9 +7,11 @@ Rules beyond the thesis (docs/terrain.md):
   (extended) and 16 bits on the wire. The *window policy* keeps every current record within 65535
   changes of the head: a record about to fall out is re-announced (refreshed) with a new number,
   so a 16-bit number always names one change.
-- **Object IDs** are 16 bits per owning host, 0 meaning "new". Fresh IDs run 1..65535; after that
-  the ID of the host's oldest tombstone is reused (a Create/Modify newer than the Deletion revives
-  the ID); when no tombstone is left the change is refused and counted (``object_ids_exhausted``).
+- **Object IDs** are 16 bits per owning host, 0 meaning "new". A host holds at most 32767 current
+  records (tombstones included: half the 16-bit window, so refreshes stay cheap). Fresh IDs are
+  handed out 1, 2, 3 ...; when the host's table is full (or fresh IDs ran out) the ID of its oldest
+  tombstone is reused -- a Create/Modify newer than the Deletion revives the ID on every host --
+  and when no tombstone is left the change is refused and counted (``object_ids_exhausted``).
 - **Recording**: every change goes to the recorder before its PDU is released; the recorder is
   committed at the start of :meth:`datagrams_to_send`, so nothing reaches the network unrecorded.
 - **Replies** are paged (:mod:`dynfx.terrain.wire`) and rate-limited per requester and in total;
@@ -49,7 +51,7 @@ from dynfx.terrain.matrix import (
     tombstone,
 )
 from dynfx.terrain.recorder import Recorder
-from dynfx.terrain.seqspace import WINDOW, back_from, unwrap
+from dynfx.terrain.seqspace import MAX_CURRENT, WINDOW, back_from, unwrap
 from dynfx.terrain.wire import (
     entries_per_page,
     heads_entries,
@@ -129,7 +131,7 @@ class TerrainManager(EngineBase):
         self.config = config
         self.recorder = recorder
         self.damage = damage or DamageTable.default()
-        self.matrix = HostMatrix(config.hosts, max_hosts=config.max_hosts)
+        self.matrix = HostMatrix(config.hosts, max_hosts=config.max_hosts, max_records=MAX_CURRENT)
         self.matrix.add_host(self.address)
         self.next_object_id: dict[HostKey, int] = {}
         if recorder is not None:
@@ -146,14 +148,13 @@ class TerrainManager(EngineBase):
     # -- changes (thesis sendCM / sendDel) ---------------------------------------------------------
     def _allocate_object_id(self, owner: HostKey) -> int | None:
         nxt = self.next_object_id.get(owner, 1)
-        if nxt <= MAX_OBJECT_ID:
+        hl = self.matrix.hosts[owner]
+        if nxt <= MAX_OBJECT_ID and len(hl) < self.matrix.max_records:
             self.next_object_id[owner] = nxt + 1
             return nxt
-        hl = self.matrix.hosts.get(owner)
-        if hl is not None:
-            tombs = [r for r in hl.by_object.values() if r.deleted]
-            if tombs:
-                return min(tombs, key=lambda r: r.seq).object_id
+        tombs = [r for r in hl.by_object.values() if r.deleted]
+        if tombs:  # the oldest tombstone's ID: a newer Create/Modify revives it everywhere
+            return min(tombs, key=lambda r: r.seq).object_id
         return None
 
     def _commit_change(self, rec: Record, name: str) -> Record:
@@ -219,6 +220,9 @@ class TerrainManager(EngineBase):
                 self.event("refused", owner=owner, reason="object_ids_exhausted")
                 return None
             object_id = oid
+        elif object_id not in hl.by_object and len(hl) >= self.matrix.max_records:
+            self.stats.drops["object_ids_exhausted"] += 1
+            return None
         rec = rounded(
             Record(
                 owner,

@@ -296,6 +296,7 @@ class HostMatrix:
                     "records": [r.to_json() for r in self.hosts[k].newest_first()],
                 }
                 for k in sorted(self.hosts)
+                if self.hosts[k].by_object  # empty place holders are not shared state
             ],
             "digest": self.digest(),
         }

@@ -60,7 +60,7 @@ from dynfx.terrain.seqspace import WINDOW, IntervalSet, unwrap, wire
 from dynfx.terrain.wire import entries_per_page, from_create_modify, from_deletion
 
 FROM_START = 1
-RESET_BEHIND = 16384  # a head this far behind ours means we lost track: start the host afresh
+STALE_BEHIND = 1024  # a Reply ID head further behind ours means we lost track: start afresh
 MIN_EXT = -(1 << 62)
 HEARTBEAT_S = 5.0
 DEACTIVATED = 1 << 23
@@ -184,7 +184,7 @@ class Player(EngineBase):
                 ext = unwrap(e.number, s.head)
                 if ext > s.head:
                     s.head = ext
-                elif s.head - ext > RESET_BEHIND:
+                elif s.head - ext > STALE_BEHIND:
                     s = self._reset(key, e.number)
         self.last_reconciled = now
         if any(s.holes() for s in self.sync.values()):

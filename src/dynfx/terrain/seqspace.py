@@ -3,9 +3,11 @@
 On the wire a sequence number regarding a host is 16 bits and wraps (65535 -> 0). Inside an engine
 every sequence number is *extended*: an unbounded integer that goes up by one with every change
 regarding that host, so ordering, ranges and holes are plain integer arithmetic. A received 16-bit
-number is unwrapped against the host's newest extended number (RFC 1982 serial arithmetic: up to
-32767 ahead is newer, anything else lies behind by its distance back), which stays exact as long as
-every current record lies within 65535 changes of the head (the terrain manager's window policy).
+number is unwrapped against the host's newest extended number with serial arithmetic (RFC 1982)
+made asymmetric: up to ``AHEAD - 1`` (4095) ahead is newer, anything else lies behind by its
+distance back. That is exact as long as every current record lies within ``WINDOW`` (61439)
+changes of the head -- the terrain manager's window policy -- and a receiver that falls more than
+4095 changes behind finds out from the next Reply ID and starts that host afresh.
 """
 
 from __future__ import annotations
@@ -13,8 +15,9 @@ from __future__ import annotations
 from bisect import bisect_left, bisect_right
 
 MODULUS = 1 << 16
-HALF = 1 << 15
-WINDOW = MODULUS - 1  # the most changes a host's current records may span
+AHEAD = 4096  # how far ahead of the head a received number may be and still count as newer
+WINDOW = MODULUS - AHEAD - 1  # the most changes a host's current records may span (61439)
+MAX_CURRENT = 32767  # current records per owning host at the terrain manager (half the window)
 
 
 def wire(ext: int) -> int:
@@ -25,10 +28,10 @@ def wire(ext: int) -> int:
 def unwrap(number: int, head: int) -> int:
     """The extended sequence number nearest ``head`` whose wire value is ``number``.
 
-    Numbers up to 32767 ahead of ``head`` are newer; everything else lies behind ``head``.
+    Numbers up to 4095 ahead of ``head`` are newer; everything else lies behind ``head``.
     """
     ahead = (number - head) % MODULUS
-    if 0 < ahead < HALF:
+    if 0 < ahead < AHEAD:
         return head + ahead
     return head - ((head - number) % MODULUS)
 

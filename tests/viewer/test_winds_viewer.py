@@ -206,3 +206,41 @@ def test_escape_ends_the_run_early(tmp_path: Path) -> None:
     _, _, stats = run_winds(tmp_path, cloud, "f2 f3 f4 f5 t v escape", 50, "keys")
     assert len(stats["frames"]) == 7
     assert stats["frames"][-1]["counts"]["clouds"] == 50
+
+
+@pytest.mark.gl
+def test_offscreen_run_with_gridded_wind(tmp_path: Path) -> None:
+    pytest.importorskip("panda3d")
+    cloud = cloudfile.save(CloudDesign(puff_count=30, scale=60.0), tmp_path / "c.json")
+    grib = Path(__file__).resolve().parents[1] / "data" / "winds" / "small.grib2"
+    shot, stats = tmp_path / "g.png", tmp_path / "g.json"
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dynfx",
+            "winds",
+            "-r",
+            str(cloud),
+            "--wind",
+            str(grib),
+            "--offscreen",
+            "--frames",
+            "6",
+            "--size",
+            "320x180",
+            "--keys",
+            "b v",
+            "--screenshot",
+            str(shot),
+            "--stats",
+            str(stats),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    frames = json.loads(stats.read_text())["frames"]
+    assert frames[-1]["counts"]["clouds"] == 50 and frames[-1]["counts"]["puffs"] == 1500
+    assert shot.stat().st_size > 1000

@@ -1,0 +1,212 @@
+"""`dynfx exercise`: the whole networked battlefield — terrain manager, players, clouds, winds,
+craters and explosions — with a report of what happened."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from dynfx.errors import UserError
+
+HELP = "run the networked battlefield: a terrain manager, N players and the 3D view; write a report"
+
+
+def _fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a fraction such as 0.3, got {text!r}") from None
+    if not 0.0 <= v < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1), got {v}")
+    return v
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from dynfx.viewer.shell import add_viewer_arguments
+
+    parser.add_argument(
+        "--players", type=int, default=3, help="players (default 3; the last joins late)"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=30.0, metavar="S", help="seconds of firing (default 30)"
+    )
+    parser.add_argument(
+        "--settle",
+        type=float,
+        default=8.0,
+        metavar="S",
+        help="seconds after firing stops for reconciliation (default 8)",
+    )
+    parser.add_argument(
+        "--late-join",
+        type=float,
+        metavar="S",
+        help="when the last player joins (default 40%% of --duration)",
+    )
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--cloud-file",
+        type=Path,
+        metavar="FILE",
+        help="a cloud file from dynfx cloudmodeler (default: the default cloud)",
+    )
+    parser.add_argument(
+        "--wind",
+        type=Path,
+        metavar="PATH",
+        help="a NetCDF/GRIB weather file (default: the thesis's 10 cells)",
+    )
+    parser.add_argument(
+        "--models",
+        type=Path,
+        nargs="+",
+        metavar="MODEL",
+        help="target models (OpenFlight, egg, bam, glTF, OBJ); default: a generated vehicle",
+    )
+    parser.add_argument("--targets", type=int, default=3, help="target vehicles (default 3)")
+    parser.add_argument(
+        "--fire-interval",
+        type=float,
+        default=3.0,
+        metavar="S",
+        help="seconds between a player's missiles (default 3)",
+    )
+    parser.add_argument(
+        "--loss", type=_fraction, default=0.0, help="fraction of datagrams lost at each receiver"
+    )
+    parser.add_argument(
+        "--duplication", type=_fraction, default=0.0, help="fraction of datagrams duplicated"
+    )
+    parser.add_argument(
+        "--reorder", type=_fraction, default=0.0, help="fraction of datagrams held back (reordered)"
+    )
+    parser.add_argument(
+        "--transport",
+        choices=("unicast",),
+        default="unicast",
+        help="unicast peer lists on 127.0.0.x (one machine)",
+    )
+    parser.add_argument(
+        "--address-base",
+        default="127.0.0.10",
+        help="the terrain manager's address; players, the view and the capture tap follow it",
+    )
+    parser.add_argument("--port", type=int, default=3000)
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/exercise"),
+        help="folder for the report, plots, screenshots, pcap and recorder database",
+    )
+    parser.add_argument(
+        "--no-view",
+        action="store_true",
+        help="run without the 3D view (no frame-rate figures or screenshots)",
+    )
+    add_viewer_arguments(parser)
+    parser.set_defaults(size=(960, 540))
+
+
+def run(args: argparse.Namespace) -> int:
+    from dynfx.exercise.plan import SITE, ExercisePlan
+    from dynfx.exercise.targets import place_targets, write_target_model
+    from dynfx.viewer.shell import has_display
+
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    if args.models:
+        for m in args.models:
+            if not m.is_file():
+                raise UserError(f"--models: {m} does not exist")
+        models = [str(m.resolve()) for m in args.models]
+    else:
+        models = [str(write_target_model(out / "models" / "target.egg").resolve())]
+    if args.targets < 0:
+        raise UserError(f"--targets must be 0 or more, got {args.targets}")
+    for name in ("cloud_file", "wind"):
+        p = getattr(args, name)
+        if p is not None and not p.is_file():
+            raise UserError(f"--{name.replace('_', '-')}: {p} does not exist")
+    plan = ExercisePlan(
+        players=args.players,
+        duration_s=args.duration,
+        seed=args.seed,
+        address_base=args.address_base,
+        port=args.port,
+        late_join_s=args.late_join,
+        fire_interval_s=args.fire_interval,
+        loss=args.loss,
+        duplication=args.duplication,
+        reorder=args.reorder,
+        cloud_file=str(args.cloud_file) if args.cloud_file else None,
+        wind_file=str(args.wind) if args.wind else None,
+        targets=tuple(
+            place_targets(args.targets, models, args.seed, SITE, (5000.0, 5000.0), 1200.0)
+        ),
+        out_dir=str(out),
+    )
+    if not args.no_view and not args.offscreen and not has_display():
+        print("dynfx exercise: no display found, rendering offscreen", file=sys.stderr)
+        args.offscreen = True
+    design, scenario = _clouds(args, plan.seed) if not args.no_view else (None, None)
+
+    from dynfx.exercise.orchestrator import Exercise
+
+    def say(text: str) -> None:
+        print(f"dynfx exercise: {text}", file=sys.stderr, flush=True)
+
+    say(
+        f"{plan.players} players (the last joins at {plan.late_join_at:.0f} s), "
+        f"{len(plan.targets)} targets, {plan.duration_s:.0f} s + {args.settle:.0f} s settle, "
+        f"loss {plan.loss:.0%}, out {out}"
+    )
+    ex = Exercise(plan, out, settle_s=args.settle, progress=say)
+    frames: dict[str, object] = {}
+    screenshots: dict[str, str] = {}
+    try:
+        if args.no_view:
+            ex.run_headless()
+        else:
+            from dynfx.viewer.battlefield import BattlefieldTool
+            from dynfx.viewer.shell import ViewerApp, options_from_args
+
+            assert design is not None and scenario is not None
+            tool = BattlefieldTool(
+                ex,
+                design,
+                scenario,
+                out / "screenshots",
+                stratus_climb_at=0.8 * plan.duration_s,
+                progress=say,
+            )
+            ViewerApp(tool, options_from_args(args)).run()
+            frames = tool.frame_report
+            screenshots = tool.screenshots
+    finally:
+        ex.stop()
+    doc = ex.report(frames, screenshots)
+    verdict = doc["verdict"]
+    for check, ok in verdict.items():
+        say(f"{'ok  ' if ok else 'FAIL'} {check}")
+    t = doc["traffic"]
+    say(
+        f"{t['pdus']} PDUs, {t['bytes_on_wire']} bytes on the wire = "
+        f"{t['share_10mbit_percent']:.3f} % of 10 Mbit/s"
+    )
+    say(f"report: {(out / 'report.html').resolve()}")
+    return 0 if all(verdict.values()) else 1
+
+
+def _clouds(args: argparse.Namespace, seed: int) -> tuple[object, object]:
+    from dynfx.clouds.cloudfile import CloudDesign, load
+    from dynfx.winds.scenario import make_scenario
+
+    design = load(args.cloud_file) if args.cloud_file else CloudDesign()
+    field = None
+    if args.wind is not None:
+        from dynfx.winds.weather import load_wind
+
+        field = load_wind(args.wind)
+    centers, sizes = design.puffs()
+    return design, make_scenario(centers, sizes, field, seed=seed)

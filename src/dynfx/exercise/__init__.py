@@ -1,0 +1,1 @@
+"""dynfx.exercise: the networked battlefield (orchestrator, hosts, report) — the main job."""

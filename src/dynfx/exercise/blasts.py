@@ -1,0 +1,115 @@
+"""Targets that explode when a Detonation PDU says they were hit — the same fragments on every host.
+
+Every host of the exercise (players and the battlefield view) keeps one :class:`TargetExplosions`.
+A Detonation PDU whose result is an entity impact (or entity proximate) and whose target entity is one
+of the plan's targets starts that target's explosion in the physical motion model of
+:mod:`dynfx.explosions.physical`, seeded from the detonation's event ID, at the impact point the PDU
+carries. Nothing else goes into it, so every host computes the same fragments; each host reports a
+digest of the fragments at a fixed time after the detonation (:data:`CHECK_S`) and the orchestrator
+compares them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dynfx.dis import Detonation
+from dynfx.exercise.targets import Target
+from dynfx.explosions.form import ExplodableForm
+from dynfx.explosions.physical import (
+    EventId,
+    FragmentState,
+    PhysicalParams,
+    advance,
+    advance_to,
+    detonate,
+)
+from dynfx.terrain.frame import Frame
+
+#: Seconds after its detonation at which each host digests an explosion's fragments.
+CHECK_S = 2.0
+ENTITY_HIT_RESULTS = (1, 2)  # entity impact, entity proximate detonation
+
+
+@dataclass
+class Explosion:
+    """One target's explosion as this host saw it."""
+
+    target: Target
+    event: EventId
+    impact_model: tuple[float, float, float]  # impact point in the target model's coordinates
+    started: float  # this host's clock when the Detonation PDU arrived
+    state: FragmentState
+    digest: str
+
+
+def _to_model(target: Target, p: np.ndarray) -> np.ndarray:
+    """A local-terrain point in the target model's coordinates (translation, then heading)."""
+    d = p - np.asarray(target.position, dtype=np.float64)
+    h = math.radians(target.heading_deg)
+    c, s = math.cos(h), math.sin(h)
+    # Panda3D heading turns +y towards -x: model = R(-h) (world - position)
+    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+
+
+def fragments_digest(state: FragmentState) -> str:
+    """SHA-256 of the fragments' centres and orientations (float64 bytes, little-endian)."""
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(state.centres, dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(state.orientations, dtype="<f8").tobytes())
+    return h.hexdigest()
+
+
+@dataclass
+class TargetExplosions:
+    """The plan's targets on one host, and their explosions when hit."""
+
+    targets: tuple[Target, ...]
+    forms: Mapping[str, ExplodableForm]  # model path -> explodable form
+    frame: Frame = field(default_factory=Frame)
+    params: PhysicalParams = field(default_factory=PhysicalParams)
+    explosions: dict[tuple[int, int, int], Explosion] = field(default_factory=dict)
+    ignored: int = 0
+
+    def observe(self, pdu: Detonation, now: float) -> Explosion | None:
+        """Start the explosion a Detonation PDU asks for (once per target); returns it, or None."""
+        if pdu.detonation_result not in ENTITY_HIT_RESULTS:
+            return None
+        tid = tuple(pdu.target_entity_id)
+        target = next((t for t in self.targets if t.entity == tid), None)
+        if target is None or tid in self.explosions:
+            self.ignored += target is None
+            return None
+        impact = self.frame.from_ecef(np.asarray(pdu.location, dtype=np.float64))
+        local = _to_model(target, impact)
+        event = EventId(*(int(x) for x in pdu.event_id))
+        form = self.forms[target.model]
+        state0 = detonate(form, local, event, self.params, ground_z=0.0)
+        check = advance(self.params, state0, round(CHECK_S * self.params.step_hz))
+        ex = Explosion(
+            target=target,
+            event=event,
+            impact_model=(float(local[0]), float(local[1]), float(local[2])),
+            started=now,
+            state=state0,
+            digest=fragments_digest(check),
+        )
+        self.explosions[tid] = ex  # type: ignore[index]
+        return ex
+
+    def advance(self, now: float) -> None:
+        """Move every explosion to this host's time ``now`` (fixed internal steps)."""
+        for ex in self.explosions.values():
+            ex.state = advance_to(self.params, ex.state, now - ex.started)
+
+    def digests(self) -> dict[str, str]:
+        return {"{}:{}:{}".format(*tid): ex.digest for tid, ex in sorted(self.explosions.items())}
+
+    @property
+    def num_fragments(self) -> int:
+        return sum(len(ex.state.centres) for ex in self.explosions.values())

@@ -1,0 +1,257 @@
+"""One exercise host: a terrain player engine, the plan's targets and their explosions, one socket.
+
+Players run it as their own process (``python -m dynfx.exercise.host PLAN --role player --index I``);
+the battlefield view runs the same class in-process and draws what it holds. Data flows one way:
+socket -> fault injection (the exercise's loss, duplication and reordering, applied where a datagram
+arrives, so source addresses stay true for the terrain manager's filter) -> the sans-IO
+:class:`dynfx.terrain.player.Player` engine and :class:`TargetExplosions` -> state the view reads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import json
+import os
+import selectors
+import signal
+import socket
+import sys
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from dynfx.dis import Decoded, Detonation, decode_datagram
+from dynfx.errors import UserError
+from dynfx.exercise.blasts import TargetExplosions
+from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
+from dynfx.exercise.targets import Target
+from dynfx.explosions.form import ExplodableForm
+from dynfx.net.faults import FaultInjector, FaultSpec
+from dynfx.terrain.player import Player, PlayerConfig
+
+Addr = tuple[str, int]
+
+
+def aim_at(plan: ExercisePlan, index: int) -> Any:
+    """The gunner of player ``index``: every other missile at a target, the rest at open ground."""
+    targets = plan.targets
+
+    def aim(rng: Any, launcher: tuple[float, float, float], shot: int) -> tuple[Any, Any]:
+        if targets and shot % 2 == 0:
+            t: Target = targets[(shot // 2 + index) % len(targets)]
+            x, y, _ = t.position
+            return (x, y, 1.0), t.entity  # the hull, about a metre above the ground
+        return None, None  # the engine's own choice: somewhere on open ground
+
+    return aim
+
+
+class ExerciseHost:
+    """A player (``role="player"``) or the passive battlefield view (``role="view"``)."""
+
+    def __init__(
+        self,
+        plan: ExercisePlan,
+        role: str,
+        index: int,
+        forms: Mapping[str, ExplodableForm],
+        clock: Any = time.monotonic,
+    ) -> None:
+        self.plan = plan
+        self.role = role
+        self.index = index
+        self.clock = clock
+        self.address: Addr = plan.player(index) if role == "player" else plan.view
+        host = plan.host_id(role, index)
+        config = PlayerConfig(
+            site=SITE,
+            host=host,
+            terrain_manager=(SITE, TERRAIN_MANAGER_HOST),
+            exercise_id=plan.exercise_id,
+            protocol_version=plan.protocol_version,
+            terrain_manager_addr=plan.terrain_manager,
+            fire_interval=plan.fire_interval_s,
+            auto_fire=role == "player",
+            seed=plan.seed,
+            reconcile_interval=10.0,
+            aim=aim_at(plan, index) if role == "player" else None,
+        )
+        self.engine = Player(config)
+        self.blasts = TargetExplosions(plan.targets, forms, frame=self.engine.frame)
+        self.faults = FaultInjector(
+            FaultSpec(
+                loss=plan.loss,
+                duplicate=plan.duplication,
+                reorder=plan.reorder,
+                reorder_delay=0.05,
+                seed=plan.seed * 1000 + host,
+            )
+        )
+        self.peers = [p for p in plan.peers() if p != self.address]
+        self._held: list[tuple[float, int, bytes, Addr]] = []
+        self._n = 0
+        self.joined_at: float | None = None
+        self.reconciled_at: list[float] = []
+        self.sock = _bind(self.address)
+        self._sel = selectors.DefaultSelector()
+        self._sel.register(self.sock, selectors.EVENT_READ)
+
+    # ----- the loop -------------------------------------------------------------------------
+    def pump(self, timeout: float = 0.0) -> None:
+        """Receive, run due timers and send; wait at most ``timeout`` seconds for traffic."""
+        now = self.clock()
+        if self.joined_at is None:
+            self.joined_at = now
+        wait = timeout
+        nt = self.engine.next_timer()
+        if nt is not None:
+            wait = max(0.0, min(wait, nt - now))
+        if self._held:
+            wait = max(0.0, min(wait, self._held[0][0] - now))
+        if self._sel.select(wait):
+            self._receive(self.clock())
+        now = self.clock()
+        while self._held and self._held[0][0] <= now:
+            _, _, data, addr = heapq.heappop(self._held)
+            self._deliver(data, addr, now)
+        nt = self.engine.next_timer()
+        if nt is not None and nt <= now:
+            self.engine.handle_timer(now)
+        self._send(now)
+        self._events(now)
+        self.blasts.advance(now)
+
+    def _receive(self, now: float) -> None:
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:  # ICMP errors from a peer that is not up yet
+                continue
+            for at in self.faults.schedule(now):
+                self._n += 1
+                heapq.heappush(self._held, (at, self._n, data, addr))
+
+    def _deliver(self, data: bytes, addr: Addr, now: float) -> None:
+        self.engine.receive_datagram(data, addr, now)
+        for item in decode_datagram(data):
+            if (
+                isinstance(item, Decoded)
+                and type(item.pdu) is Detonation
+                and item.header.exercise_id == self.plan.exercise_id
+            ):
+                self.blasts.observe(item.pdu, now)
+
+    def _send(self, now: float) -> None:
+        for data, dest in self.engine.datagrams_to_send(now):
+            for peer in self.peers if dest is None else [dest]:
+                try:
+                    self.sock.sendto(data, peer)
+                except OSError:
+                    self.engine.stats.drops["send_failed"] += 1
+            if dest is not None and dest != self.plan.tap:
+                try:  # the tap hears unicast replies too, as a sniffer on the wire would
+                    self.sock.sendto(data, self.plan.tap)
+                except OSError:
+                    pass
+
+    def _events(self, now: float) -> None:
+        while (ev := self.engine.next_event()) is not None:
+            if ev.kind == "reconciled":
+                self.reconciled_at.append(now)
+
+    def close(self) -> None:
+        self._sel.close()
+        self.sock.close()
+
+    # ----- what it reports ------------------------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        m = self.engine.matrix
+        stats = self.engine.stats.to_json()
+        return {
+            "name": f"player-{self.index + 1}" if self.role == "player" else "view",
+            "role": self.role,
+            "address": f"{self.address[0]}:{self.address[1]}",
+            "host": [SITE, self.engine.host],
+            "late": self.role == "player" and self.index == self.plan.late_player,
+            "joined_at": self.joined_at,
+            "reconciled_at": self.reconciled_at,
+            "holes": sum(len(h) for h in self.engine.holes().values()),
+            "objects": sum(1 for _ in m.visible()),
+            "records": sum(1 for _ in m.records()),
+            "terrain_digest": m.digest(),
+            "missiles_fired": self.engine.fired,
+            "explosions": len(self.blasts.explosions),
+            "explosion_digests": self.blasts.digests(),
+            "pdus_sent": sum(stats["pdus_out"].values()),
+            "pdus_received": sum(stats["pdus_in"].values()),
+            "stats": stats,
+            "faults": {
+                "lost": self.faults.lost,
+                "duplicated": self.faults.duplicated,
+                "reordered": self.faults.reordered,
+            },
+        }
+
+
+def _bind(address: Addr) -> socket.socket:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+    try:
+        sock.bind(address)
+    except OSError as exc:
+        sock.close()
+        raise UserError(f"cannot bind {address[0]}:{address[1]}: {exc.strerror}") from None
+    sock.setblocking(False)
+    return sock
+
+
+def load_forms(plan: ExercisePlan) -> dict[str, ExplodableForm]:
+    """Each target model converted once to the explodable form (Panda3D loads the file)."""
+    from dynfx.viewer.models import load_explodable
+
+    return {
+        m: load_explodable(m, on_warning=lambda w: None) for m in {t.model for t in plan.targets}
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """A player process of the exercise: runs until SIGTERM, then writes its summary JSON."""
+    p = argparse.ArgumentParser(prog="python -m dynfx.exercise.host")
+    p.add_argument("plan", type=Path)
+    p.add_argument("--index", type=int, required=True)
+    p.add_argument("--summary", type=Path, required=True)
+    args = p.parse_args(argv)
+    try:
+        plan = ExercisePlan.load(args.plan)
+        host = ExerciseHost(plan, "player", args.index, load_forms(plan))
+    except UserError as exc:
+        print(f"dynfx exercise host: error: {exc}", file=sys.stderr)
+        return 2
+    stop = False
+
+    def on_term(signum: int, frame: Any) -> None:
+        nonlocal stop
+        stop = True
+
+    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGINT, on_term)
+    t0 = float(os.environ.get("DYNFX_EXERCISE_T0", time.time()))
+    try:
+        while not stop:
+            host.pump(0.05)
+            if host.engine.firing and time.time() - t0 >= plan.duration_s:
+                host.engine.firing = False  # the exercise settles: reconciliation only
+    finally:
+        tmp = args.summary.with_suffix(".tmp")
+        tmp.write_text(json.dumps(host.summary(), indent=1))
+        tmp.replace(args.summary)
+        host.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

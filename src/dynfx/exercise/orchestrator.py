@@ -1,0 +1,319 @@
+"""`dynfx exercise`: a terrain manager and N players, each its own process, and the battlefield view.
+
+Timeline (wall clock, seconds since the start):
+
+- 0: the capture tap and the view bind; the terrain manager and every player but the last start;
+- ``late_join_at``: the last player starts and must catch up through Request ID / Reply Object;
+- ``duration``: players stop firing (they read the same plan); the exercise settles for
+  ``settle_s`` so that reconciliation repairs what loss took;
+- then every process gets SIGTERM and writes its summary (players) or matrix dump (terrain manager),
+  and the orchestrator writes the report, the pcap and keeps the recorder database.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dynfx.errors import UserError
+from dynfx.exercise.capture import CaptureTap, pdu_type_names, write_pcap
+from dynfx.exercise.host import ExerciseHost, load_forms
+from dynfx.exercise.plan import ExercisePlan
+from dynfx.exercise.report import traffic_summary, write_report
+
+SETTLE_S = 8.0
+STOP_TIMEOUT_S = 10.0
+
+
+@dataclass
+class Process:
+    name: str
+    argv: list[str]
+    summary: Path
+    log: Path
+    popen: subprocess.Popen[bytes] | None = None
+    started_at: float | None = None
+
+
+@dataclass
+class Exercise:
+    """Runs one exercise; :meth:`tick` is called by the view every frame (or by :meth:`run_headless`)."""
+
+    plan: ExercisePlan
+    out: Path
+    settle_s: float = SETTLE_S
+    progress: Any = None  # callable(str) for progress lines
+    processes: list[Process] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.out.mkdir(parents=True, exist_ok=True)
+        (self.out / "hosts").mkdir(exist_ok=True)
+        self.plan_path = self.plan.save(self.out / "plan.json")
+        self.t0 = time.monotonic()
+        self.epoch = time.time()
+        self.forms = load_forms(self.plan)
+        self.tap = CaptureTap(self.plan.tap, self.t0)
+        self.host = ExerciseHost(self.plan, "view", 0, self.forms, clock=self.elapsed)
+        self._late_started = False
+        self._stopped_firing = False
+        self._done = False
+        self.processes = [self._terrain_manager()] + [
+            self._player(i) for i in range(self.plan.players)
+        ]
+        for p in self.processes[:-1] if self.plan.players > 0 else self.processes:
+            self._start(p)
+        if self.plan.players == 0:
+            self._late_started = True
+
+    # ----- processes ------------------------------------------------------------------------
+    def _terrain_manager(self) -> Process:
+        addr, port = self.plan.terrain_manager
+        peers = ",".join(f"{a}:{p}" for a, p in self.plan.peers() if (a, p) != (addr, port))
+        return Process(
+            "terrain-manager",
+            [
+                sys.executable,
+                "-m",
+                "dynfx",
+                "terrain-manager",
+                "--headless",
+                "--bind",
+                f"{addr}:{port}",
+                "--peers",
+                peers,
+                "--exercise-id",
+                str(self.plan.exercise_id),
+                "--site",
+                "1",
+                "--host",
+                "1",
+                "--db",
+                str(self.out / "terrain.sqlite"),
+                "--dump-matrix",
+                str(self.out / "hosts" / "terrain-manager.json"),
+            ],
+            self.out / "hosts" / "terrain-manager.json",
+            self.out / "hosts" / "terrain-manager.log",
+        )
+
+    def _player(self, i: int) -> Process:
+        summary = self.out / "hosts" / f"player-{i + 1}.json"
+        return Process(
+            f"player-{i + 1}",
+            [
+                sys.executable,
+                "-m",
+                "dynfx.exercise.host",
+                str(self.plan_path),
+                "--index",
+                str(i),
+                "--summary",
+                str(summary),
+            ],
+            summary,
+            self.out / "hosts" / f"player-{i + 1}.log",
+        )
+
+    def _start(self, p: Process) -> None:
+        log = p.log.open("wb")
+        env = dict(os.environ, DYNFX_EXERCISE_T0=repr(self.epoch))
+        p.popen = subprocess.Popen(p.argv, stdout=log, stderr=subprocess.STDOUT, env=env)
+        p.started_at = self.elapsed()
+        self._say(f"{self.elapsed():6.1f} s  {p.name} started (pid {p.popen.pid})")
+
+    def _say(self, text: str) -> None:
+        if self.progress is not None:
+            self.progress(text)
+
+    # ----- the clock ------------------------------------------------------------------------
+    def elapsed(self) -> float:
+        return time.monotonic() - self.t0
+
+    def tick(self) -> bool:
+        """Move the view host and the tap; start the late joiner; stop firing; end. False at the end."""
+        if self._done:
+            return False
+        now = self.elapsed()
+        self.host.pump(0.0)
+        self.tap.poll(0.0)
+        for p in self.processes:
+            if (
+                p.popen is not None
+                and p.popen.poll() is not None
+                and p.popen.returncode not in (0, -15)
+            ):
+                raise UserError(
+                    f"{p.name} exited with status {p.popen.returncode}; see {p.log}: "
+                    + _tail(p.log)
+                )
+        if not self._late_started and now >= self.plan.late_join_at:
+            self._late_started = True
+            self._start(self.processes[-1])
+        if now >= self.plan.duration_s + self.settle_s:
+            self._done = True
+            return False
+        return True
+
+    def run_headless(self) -> None:
+        """No view: pump the view host and the tap until the end."""
+        last = -1
+        while self.tick():
+            time.sleep(0.005)
+            self.tap.poll(0.02)
+            sec = int(self.elapsed())
+            if sec != last and sec % 5 == 0:
+                last = sec
+                self._say(f"{self.elapsed():6.1f} s  running")
+
+    # ----- the end --------------------------------------------------------------------------
+    def stop(self) -> None:
+        for p in self.processes:
+            if p.popen is not None and p.popen.poll() is None:
+                p.popen.send_signal(signal.SIGTERM)
+        deadline = time.monotonic() + STOP_TIMEOUT_S
+        for p in self.processes:
+            if p.popen is None:
+                continue
+            try:
+                p.popen.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.popen.kill()
+                p.popen.wait()
+        self.tap.poll(0.2)
+        self.host.close()
+        self.tap.close()
+
+    def report(self, frames: dict[str, Any], screenshots: dict[str, str]) -> dict[str, Any]:
+        """Collect every host's summary and the capture; write the report, pcap and plots."""
+        hosts: list[dict[str, Any]] = []
+        tm = _read_json(self.out / "hosts" / "terrain-manager.json")
+        tm_digest = tm.get("digest") if tm else None
+        hosts.append(
+            {
+                "name": "terrain-manager",
+                "address": "{}:{}".format(*self.plan.terrain_manager),
+                "objects": tm.get("objects") if tm else None,
+                "terrain_digest": tm_digest or "",
+                "pdus_sent": _total(tm, "pdus_out"),
+                "pdus_received": _total(tm, "pdus_in"),
+            }
+        )
+        for p in self.processes[1:]:
+            s = _read_json(p.summary)
+            if s is None:
+                hosts.append({"name": p.name, "terrain_digest": "", "missing": True})
+            else:
+                hosts.append(s)
+        view = self.host.summary()
+        hosts.append(view)
+        datagrams = self.tap.datagrams
+        write_pcap(datagrams, self.out / "traffic.pcap", self.epoch)
+        traffic = traffic_summary(
+            datagrams, self.elapsed(), [pdu_type_names(d.payload) for d in datagrams]
+        )
+        digests = {h["name"]: h.get("terrain_digest", "") for h in hosts}
+        identical = bool(tm_digest) and all(d == tm_digest for d in digests.values())
+        explosion_digests: dict[str, set[str]] = {}
+        for h in hosts:
+            for tid, dg in (h.get("explosion_digests") or {}).items():
+                explosion_digests.setdefault(tid, set()).add(dg)
+        explosions_identical = all(len(v) == 1 for v in explosion_digests.values())
+        every_host_saw_all = all(
+            len(h.get("explosion_digests") or {}) == len(explosion_digests)
+            for h in hosts
+            if h["name"] != "terrain-manager" and not h.get("missing")
+        )
+        late = next((h for h in hosts if h.get("late")), None)
+        late_info: dict[str, Any] = {}
+        if late is not None:
+            joined = late.get("joined_at")
+            rec = [t for t in late.get("reconciled_at", []) if joined is not None and t >= joined]
+            late_info = {
+                "host": late["name"],
+                "joined_at_s": joined,
+                "first_reconciled_at_s": rec[0] if rec else None,
+                "reconciliation_time_s": (rec[0] - joined) if rec and joined is not None else None,
+                "reconciliation_rounds": len(rec),
+                "request_id_sent": late.get("stats", {}).get("pdus_out", {}).get("request_id", 0),
+                "request_object_sent": late.get("stats", {})
+                .get("pdus_out", {})
+                .get("request_object", 0),
+                "converged": bool(tm_digest) and late.get("terrain_digest") == tm_digest,
+            }
+        craters = tm.get("craters", None) if tm else None
+        doc: dict[str, Any] = {
+            "exercise": {
+                "players": self.plan.players,
+                "duration_s": self.plan.duration_s,
+                "settle_s": self.settle_s,
+                "seed": self.plan.seed,
+                "transport": self.plan.transport,
+                "loss": self.plan.loss,
+                "duplication": self.plan.duplication,
+                "reorder": self.plan.reorder,
+                "late_join_at_s": self.plan.late_join_at,
+                "targets": len(self.plan.targets),
+                "cloud_file": self.plan.cloud_file or "(default cloud)",
+                "wind": self.plan.wind_file or "thesis cells",
+            },
+            "verdict": {
+                "terrain identical on every host": identical,
+                "late joiner converged": bool(late_info.get("converged")),
+                "craters made": (craters or 0) > 0
+                if craters is not None
+                else _crater_count(view) > 0,
+                "targets exploded": len(explosion_digests) > 0,
+                "explosion fragments identical on every host": explosions_identical
+                and every_host_saw_all,
+            },
+            "terrain": {"manager_digest": tm_digest, "digests": digests, "craters": craters},
+            "explosions": {k: sorted(v) for k, v in explosion_digests.items()},
+            "hosts": hosts,
+            "traffic": traffic,
+            "late_joiner": late_info,
+            "frames": frames,
+            "screenshots": screenshots,
+            "files": {
+                "pcap": "traffic.pcap",
+                "recorder": "terrain.sqlite",
+                "plan": "plan.json",
+            },
+        }
+        write_report(doc, self.out)
+        return doc
+
+
+def _crater_count(view: dict[str, Any]) -> int:
+    return int(view.get("objects") or 0)
+
+
+def _total(d: dict[str, Any] | None, key: str) -> int | str:
+    if not d:
+        return ""
+    v = d.get("stats", {}).get(key) or d.get(key)
+    return sum(v.values()) if isinstance(v, dict) else ""
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _tail(path: Path, lines: int = 3) -> str:
+    try:
+        return " | ".join(path.read_text(errors="replace").strip().splitlines()[-lines:])
+    except OSError:
+        return ""
+
+
+__all__ = ["Exercise"]

@@ -1,0 +1,146 @@
+"""The exercise plan: every setting of one `dynfx exercise` run, and what follows from them.
+
+The orchestrator writes the plan as ``plan.json`` in the output folder; every host process reads the
+same file, so all hosts agree on addresses, targets, the seed and the timetable without any
+handshake beyond DIS itself.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dynfx.errors import UserError
+from dynfx.exercise.targets import Target
+
+#: The site ID every dynfx host of an exercise uses; host IDs are 1 (terrain manager), 2.. players.
+SITE = 1
+TERRAIN_MANAGER_HOST = 1
+
+
+@dataclass(frozen=True)
+class ExercisePlan:
+    """One exercise. Times are seconds since the exercise start (wall clock: the network is real)."""
+
+    players: int = 3
+    duration_s: float = 30.0
+    seed: int = 1
+    exercise_id: int = 1
+    protocol_version: int = 6
+    transport: str = "unicast"  # unicast | broadcast | multicast
+    address_base: str = "127.0.0.10"  # terrain manager; players, the view and the tap follow
+    port: int = 3000
+    broadcast_address: str = "127.255.255.255"
+    multicast_group: str = "239.1.2.3"
+    late_join_s: float | None = None  # when the last player joins (default 40 % of the duration)
+    fire_interval_s: float = 3.0
+    loss: float = 0.0
+    duplication: float = 0.0
+    reorder: float = 0.0
+    cloud_file: str | None = None
+    wind_file: str | None = None
+    targets: tuple[Target, ...] = field(default_factory=tuple)
+    out_dir: str = "out/exercise"
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.players <= 32:
+            raise UserError(f"--players must be 1..32, got {self.players}")
+        if not self.duration_s > 0:
+            raise UserError(f"--duration must be positive, got {self.duration_s}")
+        for name in ("loss", "duplication", "reorder"):
+            v = getattr(self, name)
+            if not 0.0 <= v < 1.0:
+                raise UserError(f"--{name} must be a fraction in [0, 1), got {v}")
+        if self.transport not in ("unicast", "broadcast", "multicast"):
+            raise UserError(
+                f"--transport must be unicast, broadcast or multicast, not {self.transport}"
+            )
+        try:
+            base = ipaddress.IPv4Address(self.address_base)
+        except ValueError:
+            raise UserError(
+                f"--address-base must be an IPv4 address, got {self.address_base!r}"
+            ) from None
+        if self.transport == "unicast" and not base.is_loopback:
+            raise UserError(
+                f"--address-base {base} is not a 127.0.0.0/8 address: unicast exercises on one machine "
+                "use loopback addresses (use --transport broadcast/multicast on a LAN)"
+            )
+        if int(base) % 256 + self.players + 3 > 255:
+            raise UserError(f"--address-base {base} leaves no room for {self.players} players")
+
+    # ----- derived -------------------------------------------------------------------------
+    @property
+    def late_join_at(self) -> float:
+        return 0.4 * self.duration_s if self.late_join_s is None else self.late_join_s
+
+    def _address(self, offset: int) -> str:
+        return str(ipaddress.IPv4Address(self.address_base) + offset)
+
+    @property
+    def terrain_manager(self) -> tuple[str, int]:
+        return (self._address(0), self.port)
+
+    def player(self, index: int) -> tuple[str, int]:
+        """Address of player ``index`` (0-based); the last player is the late joiner."""
+        return (self._address(1 + index), self.port)
+
+    @property
+    def view(self) -> tuple[str, int]:
+        """The battlefield view: a passive host that draws everything it hears."""
+        return (self._address(1 + self.players), self.port)
+
+    @property
+    def tap(self) -> tuple[str, int]:
+        """The capture tap: hears every datagram (it is in every peer list) and writes the pcap."""
+        return (self._address(2 + self.players), self.port)
+
+    def host_id(self, role: str, index: int = 0) -> int:
+        if role == "terrain-manager":
+            return TERRAIN_MANAGER_HOST
+        if role == "player":
+            return 2 + index
+        if role == "view":
+            return 2 + self.players
+        raise ValueError(role)
+
+    def peers(self) -> list[tuple[str, int]]:
+        """Every host's address (each host sends to all but itself; unicast transport)."""
+        return (
+            [self.terrain_manager]
+            + [self.player(i) for i in range(self.players)]
+            + [self.view, self.tap]
+        )
+
+    @property
+    def late_player(self) -> int:
+        return self.players - 1
+
+    # ----- files ---------------------------------------------------------------------------
+    def to_json(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["targets"] = [t.to_json() for t in self.targets]
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> ExercisePlan:
+        d = dict(d)
+        d["targets"] = tuple(Target.from_json(t) for t in d.get("targets", []))
+        return cls(**d)
+
+    def save(self, path: Path) -> Path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(self.to_json(), indent=2))
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: Path) -> ExercisePlan:
+        try:
+            return cls.from_json(json.loads(path.read_text()))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise UserError(f"{path}: not a dynfx exercise plan ({exc})") from None

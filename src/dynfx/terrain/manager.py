@@ -420,7 +420,7 @@ class TerrainManager(EngineBase):
             bucket.refill(now)
             data = self.encode(job.pages[0])
             wait = max(bucket.wait(len(data)), self._total.wait(len(data)))
-            if wait > 0:
+            if wait > 1e-6:  # (float rounding must not turn a deadline into a busy loop)
                 self._blocked_until = now + wait
                 return
             bucket.tokens -= len(data)

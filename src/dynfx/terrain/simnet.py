@@ -84,12 +84,12 @@ class SimNet:
         self.now = max(self.now, t)
         while self._queue and self._queue[0][0] <= self.now:
             _, _, data, src, dst = heapq.heappop(self._queue)
-            eng = self.nodes.get(dst)
-            if eng is None or dst in self.down:
+            target = self.nodes.get(dst)
+            if target is None or dst in self.down:
                 continue
             if self.tap is not None:
                 self.tap(self.now, src, dst, data)
-            eng.receive_datagram(data, src, self.now)
+            target.receive_datagram(data, src, self.now)
             self.delivered += 1
         for addr, eng in self.nodes.items():
             if addr in self.down:

@@ -11,8 +11,10 @@ Contenders, measured in the same run and the same window:
   puff (the thesis's pfDCS per puff sharing one pfGeode), fixed-function state, Panda3D's
   back-to-front transparent bin.
 
-Then the puff count at which each contender's still view falls to 10 frames/s (the thesis:
-"clouds with over 50 puffs cannot be displayed completely at ... 10 frames per second").
+Then the puff count at which each contender falls to 10 frames/s (the thesis: "clouds with over 50
+puffs cannot be displayed completely at ... 10 frames per second"), measured on a field of 50-puff
+clouds spread over the thesis's 10 km wind world: one cloud filling the view costs fill rate, not
+puffs, and on a software renderer stays near the same frame rate whatever its puff count.
 
 Timing: llvmpipe renders asynchronously, so frames are timed in segments that end with a read-back
 of the frame (which waits for the rendering); the read-back is part of every contender's time.
@@ -130,7 +132,9 @@ class Bench:
             place(eye)
             self.base.graphicsEngine.renderFrame()
         self._finish()
-        still_ms = self._segment_ms(still, lambda i: place(eye))
+        # the median of three segments: other processes on a shared machine make single runs noisy
+        thirds = [self._segment_ms(max(1, still // 3), lambda i: place(eye)) for _ in range(3)]
+        still_ms = sorted(thirds)[1]
         # drive straight through the middle, from the framing view to as far beyond the cloud
         far = eye + np.array([0.0, 2.0 * abs(eye[1]), 0.0])
         path = [eye + (far - eye) * (k / max(drive - 1, 1)) for k in range(drive)]
@@ -144,18 +148,65 @@ class Bench:
             "still_fps": round(1000.0 / still_ms, 2),
             "drive_worst_fps": round(1000.0 / max(seg_ms), 2),
             "drive_mean_fps": round(1000.0 / drive_mean, 2),
-            "triangles": int(n * (2 if contender == "instanced_sprite" else 18)),
+            "triangles": int(n * (6 if contender == "instanced_sprite" else 18)),
         }
+
+    def field_fps(self, contender: str, n: int, frames: int) -> float:
+        """Still frames/s of ``n`` puffs as 50-puff clouds (3 rows, depth 3) over the wind world.
+
+        The thesis's 10 km x 10 km world (clouds between 1000 and 2000 m) seen from 300 m at its
+        southern edge: the puffs' screen area stays bounded as their number grows, so this measures
+        what the number of puffs costs, which a single cloud filling the view (fill-bound) does not.
+        """
+        from dynfx.clouds.cloudfile import CloudDesign
+        from dynfx.clouds.distributions import Distribution
+        from dynfx.viewer.atmosphere import apply_atmosphere
+        from dynfx.viewer.puffs import NodePerPuff, PuffField
+
+        cloud = CloudDesign(puff_count=50, scale=10.0).with_distribution(Distribution.UNIFORM, 3, 3)
+        one, _ = cloud.puffs()
+        k = max(1, n // 50)
+        rng = np.random.default_rng(1994)
+        at = np.column_stack(
+            [rng.uniform(0, 10_000, k), rng.uniform(0, 10_000, k), rng.uniform(1000, 2000, k)]
+        )
+        centres = (at[:, None, :] + one[None, :, :]).reshape(-1, 3)
+        sizes = np.full(len(centres), 10.0)
+        eye = np.array([5000.0, -500.0, 300.0])
+        cam = self.base.camera
+        cam.setPosHpr(*eye, 0, 12, 0)
+        apply_atmosphere(self.base, self.atmosphere, eye[2])
+        if contender == "node_per_puff":
+            field: Any = NodePerPuff(self.base.render, self.texture, form="classic")
+            field.update(centres, sizes)
+
+            def place() -> None:
+                pass
+        else:
+            field = PuffField(
+                self.base.render, len(centres), self.texture, form=contender.split("_")[1]
+            )
+
+            def place() -> None:
+                field.update(centres, sizes, cloud.material, cloud.light, eye=eye)
+
+        for _ in range(2):
+            place()
+            self.base.graphicsEngine.renderFrame()
+        self._finish()
+        thirds = [self._segment_ms(max(1, frames // 3), lambda i: place()) for _ in range(3)]
+        field.remove()
+        return round(1000.0 / sorted(thirds)[1], 2)
 
     def ten_fps_puffs(
         self, contender: str, frames: int, limit: int, bisect_steps: int
     ) -> dict[str, Any]:
-        """Largest puff count (uniform, 5 rows, depth 10) whose still view holds 10 frames/s."""
+        """Largest puff count of the cloud field (:meth:`field_fps`) that holds 10 frames/s."""
 
         def fps(n: int) -> float:
-            return self.scene(contender, n, 5, 10, frames, 1)["still_fps"]
+            return self.field_fps(contender, n, frames)
 
-        n, good, bad = 200, None, None
+        n, good, bad = 400, None, None
         tried: dict[int, float] = {}
         while n <= limit:
             tried[n] = fps(n)
@@ -220,7 +271,10 @@ def main(argv: list[str] | None = None) -> int:
         c: bench.ten_fps_puffs(c, max(6, still // 2), limit, steps)
         for c in ("instanced_sprite", "node_per_puff")
     }
-    ten["thesis"] = {"holds_10fps_up_to": 50}
+    ten["thesis"] = {
+        "holds_10fps_up_to": 50,
+        "wind_world_fps": "1.4 to 6.7 with 1000 to 2500 puffs",
+    }
     doc = {
         "bench": "clouds",
         "renderer": f"{gsg.getDriverVendor()} {gsg.getDriverRenderer()} {gsg.getDriverVersion()}",

@@ -51,10 +51,21 @@ def test_texture_coordinates_cover_each_polygon_within_clamp_range():
         assert uv[:, 1].max() - uv[:, 1].min() > 0.9
 
 
-def test_sprite_is_a_square_with_full_texture():
+def test_sprite_is_an_octagon_covering_the_round_texture():
     g = sprite_puff()
-    assert g.triangle_count == 2
-    assert sorted(map(tuple, g.texcoords.tolist())) == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    assert g.triangle_count == 6 and g.vertices.shape == (8, 3)
+    assert np.all(g.vertices[:, 2] == 0)
+    # every side is tangent to the unit circle: the whole round texture (alpha 0 beyond r 0.98) shows
+    for a, b in zip(g.vertices, np.roll(g.vertices, -1, axis=0), strict=True):
+        mid = (a + b) / 2
+        assert np.linalg.norm(mid) == pytest.approx(1.0)
+    # texture coordinates follow the positions: (x, y) -> (0.5 + x / 2, 0.5 + y / 2)
+    np.testing.assert_allclose(g.texcoords, 0.5 + 0.5 * g.vertices[:, :2], atol=1e-6)
+    area = sum(
+        0.5 * np.linalg.norm(np.cross(g.vertices[b] - g.vertices[a], g.vertices[c] - g.vertices[a]))
+        for a, b, c in g.triangles
+    )
+    assert area == pytest.approx(8 * np.tan(np.pi / 8), rel=1e-5) and area < 4.0
 
 
 def test_steps_are_tenths_and_clamped():

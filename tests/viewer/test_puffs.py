@@ -88,7 +88,7 @@ def test_instances_uploaded_far_to_near(probe, form):
     assert p["count"] == 4  # the buffer grew past its capacity of 2
 
 
-@pytest.mark.parametrize(("form", "tris"), [("sprite", 2), ("classic", 18)])
+@pytest.mark.parametrize(("form", "tris"), [("sprite", 6), ("classic", 18)])
 def test_triangle_count_per_form(probe, form, tris):
     assert probe[form]["triangles"] == 4 * tris
 

@@ -104,14 +104,21 @@ def classic_puff() -> PuffGeometry:
 
 
 def sprite_puff() -> PuffGeometry:
-    """One square in the (u, v) plane of the screen, corners at (+-1, +-1), facing the camera (+Z)."""
-    corners = np.array([(-1, -1, 0), (1, -1, 0), (-1, 1, 0), (1, 1, 0)], dtype=np.float32)
+    """One octagon in the plane of the screen facing the camera (+Z), its sides tangent to the unit
+    circle: it covers the round texture whole with 17 % fewer pixels than a square would (the
+    software renderer is fill-bound)."""
+    angles = (np.arange(POLYGON_SIDES) + 0.5) * (2.0 * math.pi / POLYGON_SIDES)
+    r = 1.0 / math.cos(math.pi / POLYGON_SIDES)
+    ring = np.stack([r * np.cos(angles), r * np.sin(angles), np.zeros(POLYGON_SIDES)], axis=1)
+    vertices = ring.astype(np.float32)
+    normals = np.tile(np.array([0, 0, 1], np.float32), (POLYGON_SIDES, 1))
+    strip = _octagon_strip_order()
     return PuffGeometry(
-        vertices=corners,
-        normals=np.tile(np.array([0, 0, 1], np.float32), (4, 1)),
-        texcoords=((corners[:, :2] + 1.0) * 0.5).astype(np.float32),
-        strips=np.array([[0, 1, 2, 3]], dtype=np.int32),
-        triangles=np.array([(0, 1, 2), (2, 1, 3)], dtype=np.int32),
+        vertices=vertices,
+        normals=normals,
+        texcoords=((vertices[:, :2] + 1.0) * 0.5).astype(np.float32),
+        strips=np.array([strip], dtype=np.int32),
+        triangles=np.array(_strip_triangles(strip, vertices, normals[0]), dtype=np.int32),
     )
 
 

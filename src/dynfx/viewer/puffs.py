@@ -10,7 +10,7 @@ blending is a correct back-to-front composite between puffs. (Within one classic
 octagons cross each other; like the thesis's Performer puff, their fragments blend in strip order.)
 
 The vertex shader computes the light as :func:`dynfx.clouds.puff.shade` does (fixed-function model,
-two-sided, PFTE_BLEND texture blend): exact per polygon for the classic form, at the four corners of
+two-sided, PFTE_BLEND texture blend): exact per polygon for the classic form, at the eight corners of
 the sprite, whose normals bulge towards the eye like the sphere it stands for. Everything per
 fragment is one texture fetch and the blend (the software renderer is fill-bound). It reads the scene's fog from the shader inputs that
 :func:`dynfx.viewer.atmosphere.apply_atmosphere` sets on ``render``.

@@ -39,6 +39,7 @@ class Flight:
     v0: Vec3
     duration: float
     target: Vec3
+    target_entity: tuple[int, int, int] | None = None
 
     def position(self, t: float) -> Vec3:
         s = min(max(t - self.launched, 0.0), self.duration)
@@ -64,16 +65,26 @@ def launcher_position(site: int, host: int) -> Vec3:
 
 
 def plan_flight(
-    rng: random.Random, launcher: Vec3, now: float, number: int, event: int, speed: float = 300.0
+    rng: random.Random,
+    launcher: Vec3,
+    now: float,
+    number: int,
+    event: int,
+    speed: float = 300.0,
+    target: Vec3 | None = None,
 ) -> Flight:
-    """A flight from the launcher to a random target at least 300 m away inside the world."""
-    for _ in range(100):
-        tx, ty = rng.uniform(200, WORLD_SIZE - 200), rng.uniform(200, WORLD_SIZE - 200)
-        if math.hypot(tx - launcher[0], ty - launcher[1]) >= 300:
-            break
+    """A flight from the launcher to ``target`` (default: a random point at least 300 m away
+    inside the world), landing exactly there."""
+    if target is None:
+        for _ in range(100):
+            tx, ty = rng.uniform(200, WORLD_SIZE - 200), rng.uniform(200, WORLD_SIZE - 200)
+            if math.hypot(tx - launcher[0], ty - launcher[1]) >= 300:
+                break
+        target = (tx, ty, 0.0)
+    tx, ty, tz = target
     d = math.hypot(tx - launcher[0], ty - launcher[1])
     duration = min(max(d / speed, 2.0), 30.0)
     p0 = (launcher[0], launcher[1], launcher[2] + 2.0)
-    vz = (0.5 * G * duration * duration - p0[2]) / duration
+    vz = (0.5 * G * duration * duration + tz - p0[2]) / duration
     v0 = ((tx - p0[0]) / duration, (ty - p0[1]) / duration, vz)
-    return Flight(number, event, now, p0, v0, duration, (tx, ty, 0.0))
+    return Flight(number, event, now, p0, v0, duration, (tx, ty, tz))

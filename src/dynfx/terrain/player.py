@@ -24,7 +24,8 @@ terrain manager's simulation address (its own entry, which the terrain manager a
 from __future__ import annotations
 
 import random
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dynfx.dis import (
@@ -43,7 +44,7 @@ from dynfx.dis import (
     SequenceRecord,
 )
 from dynfx.terrain.engine import Addr, EngineBase, Outgoing
-from dynfx.terrain.entities import TIMEOUT_S, EntityTable
+from dynfx.terrain.entities import TIMEOUT_S, EntityId, EntityTable
 from dynfx.terrain.frame import Frame, Vec3
 from dynfx.terrain.matrix import HostKey, HostMatrix
 from dynfx.terrain.missile import (
@@ -85,6 +86,9 @@ class PlayerConfig:
     speed: float = 300.0
     es_interval: float = 1.0
     max_hosts: int = 4096
+    # the gunner: aim(rng, launcher, shot) -> (target point or None, target entity ID or None);
+    # shot counts from 0. A target entity makes the Detonation an entity impact on it.
+    aim: Callable[[random.Random, Vec3, int], tuple[Vec3 | None, EntityId | None]] | None = None
 
 
 @dataclass
@@ -301,14 +305,21 @@ class Player(EngineBase):
         if self.config.max_missiles is not None and self.fired >= self.config.max_missiles:
             self.firing = False
             return None
+        target: Vec3 | None = None
+        entity: EntityId | None = None
+        if self.config.aim is not None:
+            target, entity = self.config.aim(self.rng, self.launcher, self.fired)
         self.fired += 1
         self._event_no += 1
         f = plan_flight(
-            self.rng, self.launcher, now, 1 + self.fired, self._event_no, self.config.speed
+            self.rng, self.launcher, now, 1 + self.fired, self._event_no, self.config.speed, target
         )
+        if entity is not None:
+            f = replace(f, target_entity=entity)
         self.flight = f
         fire = Fire(
             firing_entity_id=self._eid(1),
+            target_entity_id=f.target_entity or (0, 0, 0),
             munition_id=self._eid(f.number),
             event_id=self._eid(f.event),
             location=self._ecef(f.p0),
@@ -345,12 +356,13 @@ class Player(EngineBase):
         assert f is not None
         det = Detonation(
             firing_entity_id=self._eid(1),
+            target_entity_id=f.target_entity or (0, 0, 0),
             munition_id=self._eid(f.number),
             event_id=self._eid(f.event),
             velocity=self._vec(f.velocity(f.lands)),
             location=self._ecef(f.target),
             burst_descriptor=self._burst(),
-            detonation_result=3,
+            detonation_result=1 if f.target_entity else 3,  # entity impact / ground impact
         )
         self._missile_state(f.lands, deactivated=True)
         self.send(self.encode(det), "detonation")

@@ -228,3 +228,47 @@ def test_box_vertex_colours_are_per_vertex(shared_data: Path) -> None:
     assert s.color_binding is Binding.PER_VERTEX and s.colors is not None
     assert s.colors.shape == (12, 3, 4)
     assert len(np.unique(s.colors.reshape(-1, 4), axis=0)) > 2
+
+
+def _tri_area_vectors(pts: np.ndarray, tris: list[tuple[int, int, int]]) -> np.ndarray:
+    t = pts[np.array(tris)]
+    return 0.5 * np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+
+
+def test_ear_clipping_a_concave_polygon() -> None:
+    from dynfx.explosions.form import triangulate_polygon
+
+    ell = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], float)
+    tris = triangulate_polygon(ell)
+    assert len(tris) == 4
+    a = _tri_area_vectors(ell, tris)
+    assert np.allclose(a[:, :2], 0) and (a[:, 2] > 0).all()  # same winding as the polygon
+    assert a[:, 2].sum() == pytest.approx(3.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(min_value=0.3, max_value=2.0), min_size=3, max_size=24),
+    st.floats(min_value=0, max_value=6.28),
+    st.floats(min_value=-1.5, max_value=1.5),
+)
+def test_ear_clipping_star_polygons_in_any_plane(
+    radii: list[float], yaw: float, tilt: float
+) -> None:
+    from dynfx.explosions.form import triangulate_polygon
+
+    k = len(radii)
+    ang = np.arange(k) * 2 * np.pi / k
+    flat = np.stack([np.cos(ang) * radii, np.sin(ang) * radii, np.zeros(k)], axis=1)
+    cy, sy, ct, stt = np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt)
+    rot = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]) @ np.array(
+        [[1, 0, 0], [0, ct, -stt], [0, stt, ct]]
+    )
+    pts = flat @ rot.T + [3.0, -1.0, 2.0]
+    tris = triangulate_polygon(pts)
+    assert len(tris) == k - 2
+    a = _tri_area_vectors(pts, tris)
+    normal = rot[:, 2]
+    assert (a @ normal > -1e-12).all()  # no triangle folds over
+    expected = 0.5 * np.sum(np.sin(2 * np.pi / k) * np.array(radii) * np.roll(radii, -1))
+    assert float((a @ normal).sum()) == pytest.approx(expected, rel=1e-9, abs=1e-12)

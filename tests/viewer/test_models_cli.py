@@ -21,10 +21,11 @@ def explodable(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_teapot_report() -> None:
-    out = explodable("teapot", "--json")
+def test_teapot_report_from_panda3d_geometry() -> None:
+    out = explodable("teapot", "--json", "--triangles")
     assert out.returncode == 0, out.stderr
     doc = json.loads(out.stdout)  # stdout is the JSON alone: loader chatter stays off it
+    assert doc["source"] == "panda3d-geometry"
     assert doc["primitives_before"] == {"triangles": 288, "tristrips": 70}
     assert doc["triangles_after"] == doc["fragments"] > 358
     assert doc["quads_after"] == 0
@@ -33,13 +34,31 @@ def test_teapot_report() -> None:
     assert doc["texcoords_kept"] is False
 
 
+def test_teapot_report_keeps_its_quads() -> None:
+    out = explodable("teapot", "--json")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc["source"] == "source-polygons"
+    assert doc["primitives_before"] == {"quads": 1104, "triangles": 48}
+    assert doc["quads_after"] > 800
+    # the same surface as Panda3D's triangles: quads count twice
+    assert doc["triangles_after"] + 2 * doc["quads_after"] == 2256
+
+
 def test_tank_report_and_texture_warning(shared_data: Path) -> None:
-    out = explodable(str(shared_data / "models" / "tank.FLT"), "--json")
+    tank = str(shared_data / "models" / "tank.FLT")
+    out = explodable(tank, "--json", "--triangles")
     assert out.returncode == 0
     doc = json.loads(out.stdout)
     assert doc["triangles_after"] == 2495 and doc["texcoords_kept"] is True
     assert doc["color_bindings"] == {"overall": 3}
     assert "warning" in out.stderr and "2s19_ru_desert.tga" in out.stderr
+    out = explodable(tank, "--json")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc["primitives_before"] == {"polygons": 108, "quads": 617, "triangles": 232}
+    assert doc["quads_after"] > 500
+    assert "2s19_ru_desert.tga not found" in out.stderr
 
 
 def test_mesh_primitive_modes_report(shared_data: Path) -> None:

@@ -86,7 +86,9 @@ def test_shared_models_match_decompose(shared_data: Path, name: str) -> None:
 
 def test_tank_loads_untextured_with_a_warning_and_keeps_its_state_colour(shared_data: Path) -> None:
     warnings: list[str] = []
-    form = load_explodable(shared_data / "models" / "tank.FLT", on_warning=warnings.append)
+    form = load_explodable(
+        shared_data / "models" / "tank.FLT", on_warning=warnings.append, keep_quads=False
+    )
     assert form.num_triangles == 2495
     assert any("2s19_ru_desert.tga not found" in w for w in warnings)
     assert form.report.color_bindings == {"overall": 3}
@@ -109,7 +111,7 @@ def test_mesh_primitive_modes_falls_back_to_our_gltf_reader(shared_data: Path) -
 
 
 def test_textured_model_keeps_texture_and_coordinates() -> None:
-    form = load_explodable("smiley")
+    form = load_explodable("smiley", keep_quads=False)
     s = form.sets[0]
     assert s.texcoords is not None and s.texcoords.shape == (len(s), 3, 2)
     assert s.texture is not None and s.texture.endswith("smiley.rgb")
@@ -118,8 +120,10 @@ def test_textured_model_keeps_texture_and_coordinates() -> None:
 def test_obj_and_egg_files_load(tmp_path: Path) -> None:
     obj = tmp_path / "quad.obj"
     obj.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
-    form = load_explodable(obj)
+    form = load_explodable(obj, keep_quads=False)
     assert form.num_triangles == 2  # Panda3D triangulates the quad on loading
+    kept = load_explodable(obj)  # through obj2egg: the source's quad
+    assert kept.num_quads == 1 and kept.num_triangles == 0
     egg = tmp_path / "tri.egg"
     egg.write_text(
         "<CoordinateSystem> { Z-up }\n<VertexPool> vp { <Vertex> 0 { 0 0 0 } <Vertex> 1 { 1 0 0 }"

@@ -37,6 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="physical (default: blast impulse, drag, ground, rest) or the thesis's equations",
     )
     parser.add_argument(
+        "--triangles",
+        action="store_true",
+        help="explode the triangles Panda3D draws (default: egg/flt/obj polygons, quads kept)",
+    )
+    parser.add_argument(
         "--dump-fragments",
         type=Path,
         metavar="PATH.npz",
@@ -65,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"dynfx blowup: warning: {text}", file=sys.stderr)
 
     loaded = [
-        (m, load_explodable(m, on_warning=warn), (p[0], p[1], p[2]))
+        (m, load_explodable(m, on_warning=warn, keep_quads=not args.triangles), (p[0], p[1], p[2]))
         for m, p in zip(models, positions, strict=True)
     ]
     tool = BlowupTool(loaded, motion=args.motion, dump_fragments=args.dump_fragments)

@@ -14,17 +14,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "model", metavar="MODEL", help="OpenFlight .flt, egg, bam, glTF or OBJ file"
     )
     parser.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    parser.add_argument(
+        "--triangles",
+        action="store_true",
+        help="convert the triangles Panda3D draws (default: an egg/flt/obj source's own polygons, "
+        "flat convex quads kept as quads)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    from dynfx.viewer.models import load_model, require_surface
+    from dynfx.viewer.models import load_model, load_source_polygons, require_surface
 
-    model = load_model(args.model)
+    model = load_model(args.model) if args.triangles else load_source_polygons(args.model)
     for warning in model.warnings:
         print(f"dynfx explodable: warning: {warning}", file=sys.stderr)
     form = model.explodable()
     require_surface(args.model, form)
     doc = {"model": args.model, **form.report.as_json(), "fragments": form.num_fragments}
+    doc["source"] = "panda3d-geometry" if model.source_primitives is None else "source-polygons"
+    if model.source_primitives is not None:  # polygons by corner count, as the file has them
+        doc["primitives_before"] = dict(sorted(model.source_primitives.items()))
     lo, hi = form.bounds()
     doc["bounds"] = {
         "min": [round(float(v), 6) for v in lo],

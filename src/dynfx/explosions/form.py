@@ -293,6 +293,63 @@ def corner_mean(positions: F64) -> F64:
     return total / float(positions.shape[1])
 
 
+def triangulate_polygon(points: F64) -> list[tuple[int, int, int]]:
+    """Triangles (corner numbers, in the polygon's winding) of a simple planar polygon (k, 3),
+    concave or not, by ear clipping in the plane of its Newell normal."""
+    pts = np.asarray(points, dtype=np.float64)
+    k = len(pts)
+    if k < 3:
+        return []
+    nxt = np.roll(pts, -1, axis=0)
+    normal = np.cross(pts, nxt).sum(axis=0)  # Newell: twice the area vector
+    if not np.any(normal):
+        return [(0, i, i + 1) for i in range(1, k - 1)]
+    drop = int(np.argmax(np.abs(normal)))
+    keep = [a for a in range(3) if a != drop]
+    uv = pts[:, keep]
+    if normal[drop] * (1 if drop != 1 else -1) < 0:  # make the 2-D outline counter-clockwise
+        uv = uv[:, ::-1]
+
+    def cross2(o: F64, a: F64, b: F64) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    ring = list(range(k))
+    tris: list[tuple[int, int, int]] = []
+    guard = 0
+    while len(ring) > 3 and guard < 4 * k * k:
+        guard += 1
+        clipped = False
+        for j in range(len(ring)):
+            a, b, c = ring[j - 1], ring[j], ring[(j + 1) % len(ring)]
+            if cross2(uv[a], uv[b], uv[c]) <= 1e-15:
+                continue  # reflex or flat corner: not an ear
+            inside = False
+            for m in ring:
+                if (
+                    m in (a, b, c)
+                    or (uv[m] == uv[a]).all()
+                    or (uv[m] == uv[b]).all()
+                    or (uv[m] == uv[c]).all()
+                ):
+                    continue
+                if (
+                    cross2(uv[a], uv[b], uv[m]) >= 0
+                    and cross2(uv[b], uv[c], uv[m]) >= 0
+                    and cross2(uv[c], uv[a], uv[m]) >= 0
+                ):
+                    inside = True
+                    break
+            if not inside:
+                tris.append((a, b, c))
+                ring.pop(j)
+                clipped = True
+                break
+        if not clipped:  # not simple: finish as a fan rather than loop
+            break
+    tris += [(ring[0], ring[i], ring[i + 1]) for i in range(1, len(ring) - 1)]
+    return tris
+
+
 # ----- the conversion ---------------------------------------------------------------------------
 
 

@@ -30,7 +30,14 @@ from typing import Any
 import numpy as np
 
 from dynfx.errors import UserError
-from dynfx.explosions.form import Binding, ExplodableForm, GeoSet, Primitive, convert
+from dynfx.explosions.form import (
+    Binding,
+    ExplodableForm,
+    GeoSet,
+    Primitive,
+    convert,
+    triangulate_polygon,
+)
 from dynfx.explosions.gltf import GltfError, read_gltf
 
 log = logging.getLogger(__name__)
@@ -53,6 +60,8 @@ class LoadedModel:
     path: str
     geosets: list[GeoSet]
     warnings: list[str] = field(default_factory=list)
+    #: polygons by corner count as the source has them (egg/flt/obj sources), else None
+    source_primitives: dict[str, int] | None = None
 
     def explodable(self) -> ExplodableForm:
         return convert(self.geosets)
@@ -293,19 +302,243 @@ def load_model(path: str | Path) -> LoadedModel:
 
 
 def load_explodable(
-    path: str | Path, on_warning: Callable[[str], None] | None = None
+    path: str | Path,
+    on_warning: Callable[[str], None] | None = None,
+    keep_quads: bool = True,
 ) -> ExplodableForm:
     """Load ``path`` and convert it to the explodable form.
 
+    ``keep_quads`` reads egg, OpenFlight and OBJ sources' polygons before Panda3D triangulates
+    them, so that flat convex quads explode whole (other formats have no quads to keep);
+    ``keep_quads=False`` takes the triangles Panda3D draws.
     Raises :class:`UserError` when the file is missing, does not load or has no triangles.
     Warnings (a texture that is not found) go to ``on_warning`` (default: this module's logger).
     """
-    model = load_model(path)
+    model = load_source_polygons(path) if keep_quads else load_model(path)
     for w in model.warnings:
         (on_warning or log.warning)(w)
     form = model.explodable()
     require_surface(str(path), form)
     return form
+
+
+#: sources whose polygons Panda3D's egg library can read before they are triangulated
+POLYGON_SOURCES = (".egg", ".flt", ".obj")
+_CONVERTERS = {".flt": "flt2egg", ".obj": "obj2egg"}
+PLANAR_COS = 1.0 - 1e-6  # a quad whose corner normals agree this well is flat and convex
+
+
+def _source_suffix(text: str) -> str:
+    name = text.lower()
+    for ext in (".pz", ".gz"):
+        if name.endswith(ext):
+            name = name[: -len(ext)]
+    return Path(name).suffix
+
+
+def _egg_of(filename: Any, text: str) -> tuple[Any, Any, list[str]]:
+    """An EggData for a polygon source (flt2egg / obj2egg first for OpenFlight and OBJ)."""
+    import os
+    import subprocess
+    import tempfile
+
+    import panda3d
+    from panda3d.core import Filename
+    from panda3d.egg import EggData
+
+    suffix = _source_suffix(filename.getFullpath())
+    warnings: list[str] = []
+    tmp = None
+    egg_name = filename
+    if suffix in _CONVERTERS:
+        import panda3d_tools
+
+        tool = Path(panda3d_tools.__file__).parent / _CONVERTERS[suffix]
+        tmp = tempfile.TemporaryDirectory(prefix="dynfx-egg-")
+        out = Path(tmp.name) / "model.egg"
+        env = dict(os.environ)
+        libs = str(Path(panda3d.__file__).parent)
+        env["LD_LIBRARY_PATH"] = libs + os.pathsep + env.get("LD_LIBRARY_PATH", "")
+        run = subprocess.run(
+            [str(tool), "-noexist", "-o", str(out), filename.toOsSpecific()],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=env,
+        )
+        chatter = run.stdout + run.stderr
+        for m in re.finditer(r"File does not exist: (\S+)", chatter):
+            w = f"{text}: texture {m.group(1)} not found; drawing untextured"
+            if w not in warnings:
+                warnings.append(w)
+        if run.returncode != 0 or not out.is_file():
+            tmp.cleanup()
+            raise UserError(
+                f"{text}: {_CONVERTERS[suffix]} could not convert it ({chatter.strip().splitlines()[-1] if chatter.strip() else 'no output'})"
+            )
+        egg_name = Filename.fromOsSpecific(str(out))
+    from panda3d.core import Notify, StringStream
+
+    data = EggData()
+    captured = StringStream()
+    notify = Notify.ptr()
+    previous = notify.getOstreamPtr()
+    notify.setOstreamPtr(captured, False)  # the egg reader reports syntax errors through Notify
+    try:
+        ok = data.read(egg_name)
+    finally:
+        notify.setOstreamPtr(previous, False)
+        if tmp is not None:
+            tmp.cleanup()
+    if not ok:
+        raise UserError(
+            f"{text}: Panda3D could not load it as a model "
+            "(expected OpenFlight .flt, egg, bam, glTF or OBJ)"
+        )
+    return data, filename, warnings
+
+
+def _polygons(data: Any) -> list[Any]:
+    from panda3d.egg import EggGroupNode, EggPolygon
+
+    out: list[Any] = []
+    stack = [data]
+    while stack:
+        node = stack.pop()
+        for child in reversed(list(node.getChildren())):
+            if isinstance(child, EggPolygon):
+                out.append(child)
+            elif isinstance(child, EggGroupNode):
+                stack.append(child)
+    out.reverse()
+    return out
+
+
+def _flat_convex_quads(q: np.ndarray) -> np.ndarray:
+    """Which (n, 4, 3) quads are flat and convex (the normals at all four corners agree)."""
+    corner_normals = []
+    for i in range(4):
+        a, b, c = q[:, (i - 1) % 4], q[:, i], q[:, (i + 1) % 4]
+        n = np.cross(b - a, c - b)
+        length = np.linalg.norm(n, axis=1)
+        corner_normals.append(n / np.where(length > 0, length, 1.0)[:, None])
+    ok = np.ones(len(q), dtype=bool)
+    for i in range(1, 4):
+        ok &= np.einsum("ij,ij->i", corner_normals[0], corner_normals[i]) > PLANAR_COS
+    return ok
+
+
+def _triangulate(verts: list[Any]) -> list[list[Any]]:
+    """Triangles (lists of EggVertex) of a polygon that is not a flat convex quad, by ear
+    clipping (:func:`dynfx.explosions.form.triangulate_polygon`): concave polygons too."""
+    pos = np.array([list(v.getPos3()) for v in verts], dtype=np.float64)
+    return [[verts[a], verts[b], verts[c]] for a, b, c in triangulate_polygon(pos)]
+
+
+def polygon_geosets(data: Any, model_dir: Path) -> tuple[list[GeoSet], dict[str, int], set[str]]:
+    """Geo-sets of an egg's polygons: flat convex quads kept as quads, the others triangulated.
+
+    Egg vertices are in world coordinates whatever the group transforms, so no transform is
+    applied. Colours: vertex colours per vertex, otherwise polygon colours per primitive (or
+    overall when one colour covers all), keyed by texture.
+    """
+    from panda3d.core import CS_zup_right, Filename, getModelPath
+
+    if data.getCoordinateSystem() != CS_zup_right:
+        data.setCoordinateSystem(CS_zup_right)
+    counts: dict[str, int] = {}
+    missing: set[str] = set()
+    buckets: dict[tuple[str | None, int], dict[str, list[Any]]] = {}
+    for poly in _polygons(data):
+        n = poly.getNumVertices()
+        if n < 3:
+            continue
+        key_name = {3: "triangles", 4: "quads"}.get(n, "polygons")
+        counts[key_name] = counts.get(key_name, 0) + 1
+        verts = [poly.getVertex(i) for i in range(n)]
+        has_uv = all(v.hasUv() for v in verts)
+        pc = list(poly.getColor()) if poly.hasColor() else None
+        texture = None
+        if poly.hasTexture():
+            tex = poly.getTexture()
+            f = Filename(tex.getFilename())
+            search = getModelPath().getValue()
+            search.prependDirectory(Filename.fromOsSpecific(str(model_dir)))
+            f.resolveFilename(search)
+            if Path(f.toOsSpecific()).is_file():
+                texture = f.toOsSpecific()
+            else:
+                missing.add(tex.getFilename().getFullpath())
+        pos = np.array([list(v.getPos3()) for v in verts], dtype=np.float64)
+        if n == 3 or (n == 4 and _flat_convex_quads(pos[None])[0]):
+            pieces = [verts]
+        else:
+            pieces = _triangulate(verts)
+        for piece in pieces:
+            k = len(piece)
+            b = buckets.setdefault(
+                (texture if has_uv else None, k), {"pos": [], "uv": [], "pc": [], "vc": []}
+            )
+            b["pos"].append([list(v.getPos3()) for v in piece])
+            b["uv"].append([list(v.getUv()) if v.hasUv() else [0.0, 0.0] for v in piece])
+            b["pc"].append(pc)
+            b["vc"].append([list(v.getColor()) if v.hasColor() else None for v in piece])
+            b.setdefault("has_uv", []).append(has_uv)
+    out: list[GeoSet] = []
+    for (texture, k), b in buckets.items():
+        pos = np.array(b["pos"], dtype=np.float64)
+        m = len(pos)
+        binding, colours = Binding.OFF, None
+        if any(c is not None for row in b["vc"] for c in row):
+            binding = Binding.PER_VERTEX
+            colours = np.array(
+                [
+                    [c if c is not None else (pc if pc is not None else [1.0] * 4) for c in row]
+                    for row, pc in zip(b["vc"], b["pc"], strict=True)
+                ],
+                dtype=np.float32,
+            ).reshape(m * k, 4)
+        elif any(pc is not None for pc in b["pc"]):
+            per = np.array(
+                [pc if pc is not None else [1.0] * 4 for pc in b["pc"]], dtype=np.float32
+            )
+            if (per == per[0]).all():
+                binding, colours = Binding.OVERALL, per[0].copy()
+            else:
+                binding, colours = Binding.PER_PRIMITIVE, per
+        tex = np.array(b["uv"]).reshape(m * k, 2) if all(b["has_uv"]) else None
+        out.append(
+            GeoSet(
+                primitive=Primitive.QUADS if k == 4 else Primitive.TRIANGLES,
+                coords=pos.reshape(m * k, 3),
+                colors=colours,
+                color_binding=binding,
+                texcoords=tex,
+                texture=texture if tex is not None else None,
+            )
+        )
+    return out, counts, missing
+
+
+def load_source_polygons(path: str | Path) -> LoadedModel:
+    """Load an egg, OpenFlight or OBJ file's polygons before Panda3D triangulates them (quads
+    stay quads); other formats load as :func:`load_model` does."""
+    text = str(path)
+    filename = _resolve(path)
+    if _source_suffix(filename.getFullpath()) not in POLYGON_SOURCES:
+        return load_model(path)
+    data, _, warnings = _egg_of(filename, text)
+    model_dir = Path(filename.toOsSpecific()).parent
+    geosets, counts, missing = polygon_geosets(data, model_dir)
+    cwd = str(Path.cwd()) + "/"
+    for name in sorted(missing):
+        name = name[len(cwd) :] if name.startswith(cwd) else name  # as the file names it
+        w = f"{text}: texture {name} not found; drawing untextured"
+        if w not in warnings:
+            warnings.append(w)
+    model = LoadedModel(text, geosets, warnings)
+    model.source_primitives = counts
+    return model
 
 
 def require_surface(path: str, form: ExplodableForm) -> None:

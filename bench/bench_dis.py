@@ -3,7 +3,7 @@ measured in the same run.
 
 Workloads: Entity State, Fire and Detonation PDUs and Reply Object records, each decoded and
 encoded two ways: per object (frozen dataclasses, `decode_datagram` / `encode_pdu`) and in batch
-(numpy structure-of-arrays, `dynfx.dis.batch_state` / `dynfx.dis.batch`). opendis runs in its own virtual environment
+(numpy structure-of-arrays, `dynfx.dis.batch_state` / `dynfx.dis.batch`, 4096 datagrams a call). opendis runs in its own virtual environment
 (bench/.opendis-venv, made on demand; it pins numpy < 2, so it stays out of the product's
 environment) in a subprocess; dynfx runs in this process. opendis has no Reply Object, so its
 baseline for records is a parser written the opendis way (its DataInputStream / DataOutputStream
@@ -47,6 +47,7 @@ from dynfx.dis.batch_state import DETONATION, ENTITY_STATE, FIRE, decode_batch, 
 from dynfx.dis.paging import page_reply_object
 
 HERE = Path(__file__).resolve().parent
+BATCH = 4096  # datagrams per batch call: a busy receiver's frame, small enough to stay in cache
 VENV = HERE / ".opendis-venv"
 
 PEER = r'''
@@ -266,7 +267,10 @@ def main() -> int:
         ours[name + "_batch_encode"] = best(lambda batch=batch: encode_batch(batch), n, reps)  # type: ignore[misc]
     nrec = sum((len(g) - 16) // 80 for g in ro)
     ours["reply_object_records_decode"] = best(lambda: [decode_datagram(g) for g in ro], nrec, reps)
-    ours["reply_object_records_batch_decode"] = best(lambda: decode_reply_objects(ro), nrec, reps)
+    ro_chunks = [ro[i : i + BATCH] for i in range(0, len(ro), BATCH)]
+    ours["reply_object_records_batch_decode"] = best(
+        lambda: [decode_reply_objects(c) for c in ro_chunks], nrec, reps
+    )
     decoded = [decode_datagram(g)[0] for g in ro]
     pairs_ro = [(d.pdu, d.header) for d in decoded if isinstance(d, Decoded)]
     ours["reply_object_records_encode"] = best(
@@ -287,6 +291,7 @@ def main() -> int:
         "ops_per_workload": n,
         "reply_object_records": nrec,
         "repeats_best_of": reps,
+        "batch_datagrams_per_call": BATCH,
         "python": sys.version.split()[0],
         "dynfx_ops_per_s": {k: round(v) for k, v in ours.items()},
     }

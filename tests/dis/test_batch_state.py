@@ -62,7 +62,7 @@ def compare_entity_states(grams: list[bytes]) -> int:
         assert batch["angular_velocity"][i].tolist() == list(p.dead_reckoning.angular_velocity)
         assert batch["marking"][i] == p.marking.text.rstrip(b"\0")
         assert batch["variable_parameter_count"][i] == len(p.variable_parameters)
-    assert batch["location"].dtype == np.float64 and batch["location"].flags.c_contiguous
+    assert batch["location"].dtype == np.float64 and batch["location"].dtype.isnative
     return len(batch)
 
 
@@ -128,6 +128,11 @@ def test_encode_batch_round_trip() -> None:
     assert encode_batch(decode_fires(fires)) == fires
     dets = [encode_pdu(Detonation((1, 2, 3), location=(float(i), 0, 0))) for i in range(10)]
     assert encode_batch(decode_detonations(dets)) == dets
+    # the arrays are views: editing one changes what is encoded
+    batch["location"][:, 2] += 100.0
+    again = decode_entity_states(encode_batch(batch))
+    assert again["location"][:, 2].tolist() == [103.0] * 50
+    assert again["entity_id"][:, 2].tolist() == list(range(50))
     with_vp = decode_entity_states(
         [encode_pdu(EntityState((1, 1, 1), variable_parameters=(VariableParameter(0),)))]
     )

@@ -89,20 +89,39 @@ assert (ENTITY_STATE.size, FIRE.size, DETONATION.size) == (144, 96, 104)
 
 @dataclass
 class Batch:
-    """n PDUs of one kind as native arrays: ``batch["location"]`` (n, 3) float64, entity types as
-    (n, 7) uint16, ``batch.datagram`` / ``batch.offset`` where each PDU came from."""
+    """n PDUs of one kind as native arrays.
+
+    ``batch["location"]`` is an (n, 3) float64 view of ``records`` (one native-order structured
+    copy of the wire bytes; writing to a view changes what :func:`encode_batch` writes); entity
+    types (``entity_type``, ``alternative_entity_type``, ``munition_type``) come out as (n, 7)
+    uint16 arrays; ``datagram`` / ``offset`` say where each PDU came from.
+    """
 
     kind: Kind
-    fields: dict[str, Arr]
+    records: NDArray[np.void]
     datagram: NDArray[np.int64]
     offset: NDArray[np.int64]
     errors: list[DecodeError] = field(default_factory=list)
 
     def __len__(self) -> int:
-        return int(self.datagram.shape[0])
+        return int(self.records.shape[0])
 
     def __getitem__(self, name: str) -> Arr:
-        return self.fields[name]
+        names = self.records.dtype.names or ()
+        if name in names:
+            return self.records[name]
+        if f"{name}.kind" in names:
+            return np.stack([self.records[f"{name}.{t}"].astype(np.uint16) for t in _TYPE], axis=-1)
+        raise KeyError(name)
+
+    @property
+    def names(self) -> list[str]:
+        seen: list[str] = []
+        for n in self.records.dtype.names or ():
+            base = n.split(".")[0]
+            if base not in seen:
+                seen.append(base)
+        return seen
 
 
 @dataclass
@@ -171,21 +190,15 @@ def index_datagrams(datagrams: Sequence[bytes]) -> PduIndex:
     )
 
 
-def _native(wire: NDArray[np.void], kind: Kind) -> dict[str, Arr]:
-    out: dict[str, Arr] = {}
-    groups: dict[str, list[Arr]] = {}
-    for name in wire.dtype.names or ():
-        col = wire[name]
-        dt = col.dtype
-        native = dt if dt.kind == "S" else dt.newbyteorder("=")
-        arr = np.ascontiguousarray(col, dtype=native)
-        if "." in name:
-            groups.setdefault(name.split(".")[0], []).append(arr.astype(np.uint16))
-        else:
-            out[name] = arr
-    for g, cols in groups.items():
-        out[g] = np.stack(cols, axis=-1)
-    return out
+def native_dtype(wire: np.dtype[np.void]) -> np.dtype[np.void]:
+    """The same fields in native byte order (one ``astype`` converts a whole batch)."""
+    fields = []
+    for name in wire.names or ():
+        dt = wire.fields[name][0]  # type: ignore[index]
+        base, shape = dt.base, dt.shape
+        native = base if base.kind == "S" else base.newbyteorder("=")
+        fields.append((name, native, shape) if shape else (name, native))
+    return np.dtype(fields)
 
 
 def decode_batch(datagrams: Sequence[bytes], kind: Kind, index: PduIndex | None = None) -> Batch:
@@ -218,7 +231,9 @@ def decode_batch(datagrams: Sequence[bytes], kind: Kind, index: PduIndex | None 
     else:
         raw = np.zeros(0, dtype=kind.dtype)
     dg = idx.datagram[good]
-    return Batch(kind, _native(raw, kind), dg, start - idx.dgram_start[dg], errors)
+    return Batch(
+        kind, raw.astype(native_dtype(kind.dtype)), dg, start - idx.dgram_start[dg], errors
+    )
 
 
 def decode_entity_states(datagrams: Sequence[bytes]) -> Batch:
@@ -237,20 +252,11 @@ def encode_batch(batch: Batch) -> list[bytes]:
     """One PDU per row (header fields from the arrays, length and type filled in). Rows with
     variable parameters cannot be encoded from arrays alone (they carry only the count)."""
     kind = batch.kind
-    n = len(batch)
     if kind.count_field is not None and np.any(batch[kind.count_field]):
         raise FieldError(
             f"encode_batch: {kind.name} rows with variable parameters need the object encoder"
         )
-    wire = np.zeros(n, dtype=kind.dtype)
-    for name in kind.dtype.names or ():
-        if "." in name:
-            group, sub = name.split(".")
-            wire[name] = batch[group][:, _TYPE.index(sub)]
-        elif name in batch.fields:
-            wire[name] = batch[name]
-    wire["pdu_type"] = kind.pdu_type
-    wire["length"] = kind.size
+    wire = batch.records.astype(kind.dtype)
     return split_pdus(wire.tobytes(), kind.size)
 
 

@@ -259,3 +259,41 @@ def test_fixtures_are_what_the_generator_writes(tmp_path: Path) -> None:
         assert np.array_equal(a["ua"].values, b["ua"].values) and np.array_equal(
             a["va"].values, b["va"].values
         )
+
+
+def test_level_units_decide_pressure_or_height(tmp_path: Path) -> None:
+    import xarray as xr
+
+    x = np.array([-10_000.0, 0.0, 10_000.0])
+    lev = np.array([0.0, 1000.0, 2000.0])
+    u = np.broadcast_to(
+        lev[:, None, None] / 100.0, (3, 3, 3)
+    ).copy()  # u = height / 100 on metres levels
+    for units, expect in (("m", 10.0), ("km", 0.01)):
+        ds = xr.Dataset(
+            {"u": (("level", "y", "x"), u), "v": (("level", "y", "x"), np.zeros((3, 3, 3)))},
+            coords={
+                "level": ("level", lev, {"units": units}),
+                "y": ("y", x, {"units": "m"}),
+                "x": ("x", x, {"units": "m"}),
+            },
+        )
+        path = tmp_path / f"lev-{units}.nc"
+        ds.to_netcdf(path)
+        f = load_wind(path)
+        # 'level' in metres (or km) is a height, not a pressure
+        assert f.wind_at(pt(5000.0, 5000.0, 1000.0), 0.0)[0, 0] == pytest.approx(expect)
+    ds = xr.Dataset(
+        {"u": (("level", "y", "x"), u), "v": (("level", "y", "x"), u)},
+        coords={"level": ("level", lev, {"units": "K"}), "y": ("y", x), "x": ("x", x)},
+    )
+    ds.to_netcdf(tmp_path / "theta.nc")
+    with pytest.raises(UserError, match="level dimension 'level' has units 'k'"):
+        load_wind(tmp_path / "theta.nc")
+
+
+def test_wind_origin_places_the_world_on_the_data() -> None:
+    # the world's (0, 0) at data (-12000, -10000): the fixture's first grid point
+    f = load_wind(FIXTURES / "small.nc", mapping=WorldMapping(origin=(-12_000.0, -10_000.0)))
+    assert f.wind_at(pt(0.0, 0.0, 0.0), 0.0)[0, 0] == fx.u_value(0, 0, 0, 0)
+    assert f.wind_at(pt(2000.0, 4000.0, 0.0), 0.0)[0, 0] == fx.u_value(0, 0, 2, 1)

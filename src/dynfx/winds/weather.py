@@ -170,25 +170,45 @@ def standard_height(p_hpa: FloatArray) -> FloatArray:
     return out
 
 
+PRESSURE_UNITS = {
+    "hpa": 1.0,
+    "mb": 1.0,
+    "mbar": 1.0,
+    "millibar": 1.0,
+    "millibars": 1.0,
+    "pa": 0.01,
+    "pascal": 0.01,
+    "pascals": 0.01,
+}
+HEIGHT_UNITS = {
+    "m": 1.0,
+    "meter": 1.0,
+    "metre": 1.0,
+    "meters": 1.0,
+    "metres": 1.0,
+    "km": 1000.0,
+    "kilometre": 1000.0,
+    "kilometer": 1000.0,
+}
+
+
 def _level_axis(ds: Any, var: Any, path: Path) -> tuple[str | None, FloatArray]:
-    for d in PRESSURE_DIMS:
-        if d in var.dims:
-            p = np.asarray(ds[d].values, dtype=np.float64) if d in ds.coords else None
-            if p is None:
-                raise UserError(f"wind file {path}: level dimension {d!r} has no values")
-            units = str(ds[d].attrs.get("units", "hPa")).lower()
-            if units in ("pa", "pascal", "pascals"):
-                p = p / 100.0
-            return d, standard_height(p)
-    for d in HEIGHT_DIMS:
-        if d in var.dims:
-            z = np.asarray(ds[d].values, dtype=np.float64) if d in ds.coords else None
-            if z is None:
-                raise UserError(f"wind file {path}: level dimension {d!r} has no values")
-            if str(ds[d].attrs.get("units", "m")).lower() in ("km", "kilometre", "kilometer"):
-                z = z * 1000.0
-            return d, z
-    return None, np.zeros(1)
+    """The vertical dimension and its heights in metres. Units decide pressure or height; without
+    units, the dimension's name does (``isobaricInhPa``, ``plev``, ``level`` ... are hPa)."""
+    d = next((n for n in PRESSURE_DIMS + HEIGHT_DIMS if n in var.dims), None)
+    if d is None:
+        return None, np.zeros(1)
+    if d not in ds.coords:
+        raise UserError(f"wind file {path}: level dimension {d!r} has no values")
+    values = np.asarray(ds[d].values, dtype=np.float64)
+    units = str(ds[d].attrs.get("units", "")).strip().lower()
+    if units in PRESSURE_UNITS or (not units and d in PRESSURE_DIMS):
+        return d, standard_height(values * PRESSURE_UNITS.get(units, 1.0))
+    if units in HEIGHT_UNITS or (not units and d in HEIGHT_DIMS):
+        return d, values * HEIGHT_UNITS.get(units, 1.0)
+    raise UserError(
+        f"wind file {path}: level dimension {d!r} has units {units!r} (expected hPa, Pa, m or km)"
+    )
 
 
 def _horizontal_axes(ds: Any, var: Any, path: Path) -> tuple[str, str, FloatArray, FloatArray]:

@@ -297,3 +297,15 @@ def test_wind_origin_places_the_world_on_the_data() -> None:
     f = load_wind(FIXTURES / "small.nc", mapping=WorldMapping(origin=(-12_000.0, -10_000.0)))
     assert f.wind_at(pt(0.0, 0.0, 0.0), 0.0)[0, 0] == fx.u_value(0, 0, 0, 0)
     assert f.wind_at(pt(2000.0, 4000.0, 0.0), 0.0)[0, 0] == fx.u_value(0, 0, 2, 1)
+
+
+def test_grib_forecast_steps_are_the_time_axis(tmp_path: Path) -> None:
+    path = tmp_path / "fc.grib2"
+    fx.write_grib(path, forecast=True)
+    f = load_wind(path)
+    assert f.u.t.tolist() == [0.0, 6 * 3600.0]
+    x, y = grib_world(3, 2)
+    z = float(standard_height(np.array([700.0]))[0])
+    assert f.wind_at(pt(x, y, z), 3 * 3600.0)[0, 0] == pytest.approx(
+        fx.u_value(0.5, 2, 2, 3), abs=1e-6
+    )

@@ -45,7 +45,8 @@ def grid(fn, nt: int, nz: int, ny: int, nx: int) -> np.ndarray:  # type: ignore[
     return np.vectorize(fn)(t, k, j, i).astype(np.float64)
 
 
-def write_grib(path: Path) -> None:
+def write_grib(path: Path, forecast: bool = False) -> None:
+    """Two analyses 6 h apart; with ``forecast``, one forecast at steps 0 and 6 h instead."""
     import eccodes as ec
 
     ny, nx = GRIB_LATS.size, GRIB_LONS.size
@@ -57,8 +58,8 @@ def write_grib(path: Path) -> None:
                     try:
                         ec.codes_set(h, "centre", "ecmf")
                         ec.codes_set(h, "dataDate", 20260101)
-                        ec.codes_set(h, "dataTime", hour * 100)
-                        ec.codes_set(h, "stepRange", "0")
+                        ec.codes_set(h, "dataTime", 0 if forecast else hour * 100)
+                        ec.codes_set(h, "stepRange", str(hour) if forecast else "0")
                         ec.codes_set(h, "typeOfLevel", "isobaricInhPa")
                         ec.codes_set(h, "level", level)
                         ec.codes_set(h, "shortName", short)

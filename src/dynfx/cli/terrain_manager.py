@@ -1,0 +1,76 @@
+"""`dynfx terrain-manager`: owns the terrain, turns detonations into craters, answers requests."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+HELP = "the terrain manager: owns the terrain state, answers Request ID / Request Object"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from dynfx.net.options import add_transport_arguments
+
+    parser.add_argument("--site", type=int, required=True, help="DIS site ID")
+    parser.add_argument("--host", type=int, required=True, help="DIS host (application) ID")
+    parser.add_argument(
+        "--hosts", type=Path, metavar="FILE", help="host file: 'SITE HOST [ADDR:PORT]' lines"
+    )
+    parser.add_argument("--db", type=Path, metavar="PATH", help="recorder database (SQLite, WAL)")
+    parser.add_argument("--damage", type=Path, metavar="FILE", help="extra damage rules (JSON)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the test objects (key a)")
+    add_transport_arguments(parser)
+    try:
+        from dynfx.viewer.shell import add_viewer_arguments
+
+        add_viewer_arguments(parser)
+    except ImportError:  # pragma: no cover - viewer extra not installed
+        pass
+
+
+def run(args: argparse.Namespace) -> int:
+    from dynfx.errors import UserError
+    from dynfx.net.options import check_common, run_engine, transport_from_args
+    from dynfx.net.udp import UdpTransport
+    from dynfx.terrain.damage import DamageTable
+    from dynfx.terrain.hostfile import read_host_file
+    from dynfx.terrain.manager import ManagerConfig, TerrainManager
+    from dynfx.terrain.recorder import Recorder
+
+    check_common(args)
+    for flag, v in (("--site", args.site), ("--host", args.host)):
+        if not 0 <= v <= 65535:
+            raise UserError(f"{flag} must be 0..65535, got {v}")
+    hosts, host_peers = read_host_file(args.hosts) if args.hosts else ([], [])
+    tcfg = transport_from_args(args, host_peers)
+    damage = DamageTable.load(args.damage) if args.damage else None
+    config = ManagerConfig(
+        args.site,
+        args.host,
+        exercise_id=args.exercise,
+        protocol_version=args.protocol_version,
+        hosts=tuple(hosts),
+        max_datagram=args.max_datagram,
+        seed=args.seed,
+    )
+    transport = UdpTransport(tcfg)  # a port in use fails here, before the database is touched
+    try:
+        recorder = Recorder(args.db) if args.db else None
+    except UserError:
+        transport.close()
+        raise
+    engine = TerrainManager(config, recorder=recorder, damage=damage)
+
+    def summary() -> dict[str, Any]:
+        return {
+            "role": "terrain-manager",
+            "host": [args.site, args.host],
+            "address": list(transport.local),
+            "records": len(engine.matrix),
+            "craters": engine.craters,
+            "digest": engine.matrix.digest(),
+            "stats": engine.stats.to_json(),
+        }
+
+    return run_engine(engine, transport, args, title="Terrain Manager", summary=summary)

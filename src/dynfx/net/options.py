@@ -1,0 +1,141 @@
+"""Command-line options every networked dynfx tool shares, and process plumbing for them
+(SIGTERM, atomic JSON dumps). Only the cli layer calls these."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from dynfx.errors import UserError
+from dynfx.net.udp import MODES, Addr, TransportConfig, parse_addr
+
+
+def add_transport_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("network")
+    g.add_argument("--exercise", type=int, default=1, metavar="N", help="DIS exercise ID (1..255)")
+    g.add_argument("--transport", choices=MODES, default="unicast")
+    g.add_argument("--bind", metavar="ADDR:PORT", help="local address (default 0.0.0.0:PORT)")
+    g.add_argument(
+        "--peer", action="append", default=[], metavar="ADDR:PORT", help="unicast peer (repeat)"
+    )
+    g.add_argument("--broadcast", default="255.255.255.255", metavar="ADDR")
+    g.add_argument("--group", default="239.255.30.0", metavar="ADDR", help="multicast group")
+    g.add_argument("--ttl", type=int, default=1, help="multicast TTL")
+    g.add_argument("--port", type=int, default=3000, help="UDP port (DIS: 3000)")
+    g.add_argument("--protocol-version", type=int, default=6, choices=(5, 6, 7))
+    g.add_argument("--max-datagram", type=int, default=1472, metavar="BYTES")
+    g.add_argument("--headless", action="store_true", help="no grid view")
+    g.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this long")
+    g.add_argument("--dump-matrix", type=Path, metavar="PATH", help="host matrix JSON at exit")
+
+
+def check_common(args: argparse.Namespace) -> None:
+    if not 0 <= args.exercise <= 255:
+        raise UserError(f"--exercise must be 0..255, got {args.exercise}")
+    if not 0 <= args.port <= 65535:
+        raise UserError(f"--port must be 0..65535, got {args.port}")
+    if not 1 <= args.ttl <= 255:
+        raise UserError(f"--ttl must be 1..255, got {args.ttl}")
+    if not 200 <= args.max_datagram <= 8192:
+        raise UserError(f"--max-datagram must be 200..8192 bytes, got {args.max_datagram}")
+    if args.duration is not None and args.duration < 0:
+        raise UserError(f"--duration must be >= 0 seconds, got {args.duration}")
+    if args.dump_matrix is not None and not args.dump_matrix.parent.is_dir():
+        raise UserError(
+            f"--dump-matrix {args.dump_matrix}: folder {args.dump_matrix.parent} does not exist"
+        )
+
+
+def transport_from_args(
+    args: argparse.Namespace, extra_peers: Sequence[Addr] = ()
+) -> TransportConfig:
+    bind = parse_addr(args.bind, "--bind", args.port) if args.bind else ("0.0.0.0", args.port)
+    peers = tuple(parse_addr(p, "--peer", args.port) for p in args.peer) + tuple(extra_peers)
+    if args.transport == "unicast" and not peers:
+        raise UserError(
+            "--transport unicast needs at least one --peer ADDR:PORT (or a --hosts file with addresses)"
+        )
+    for flag, value in (("--broadcast", args.broadcast), ("--group", args.group)):
+        parse_addr(value, flag)
+    return TransportConfig(args.transport, bind, peers, args.broadcast, args.group, args.ttl)
+
+
+def parse_host_key(text: str, flag: str) -> tuple[int, int]:
+    try:
+        site, host = (int(x) for x in text.split(":"))
+    except ValueError:
+        raise UserError(f"{flag} {text!r}: expected SITE:HOST such as 1:1") from None
+    if not (0 <= site <= 65535 and 0 <= host <= 65535):
+        raise UserError(f"{flag} {text!r}: SITE and HOST must be 0..65535")
+    return site, host
+
+
+def write_json(path: Path, doc: Any) -> None:
+    """Write ``doc`` to ``path`` atomically (a reader never sees half a file)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(doc, fh, indent=1)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+class StopFlag:
+    """SIGTERM / SIGINT set a flag the loop checks (the dump is written on the way out)."""
+
+    def __init__(self) -> None:
+        self.stopped = False
+        signal.signal(signal.SIGTERM, self._set)
+
+    def _set(self, *_: Any) -> None:
+        self.stopped = True
+
+    def __call__(self) -> bool:
+        return self.stopped
+
+
+def run_engine(
+    engine: Any,
+    transport: Any,
+    args: argparse.Namespace,
+    *,
+    title: str,
+    summary: Any,
+) -> int:
+    """Run a terrain engine headless or in the grid view until --duration, SIGTERM or escape;
+    then send what is left, write --dump-matrix and print one JSON summary line."""
+    import sys
+    import time
+
+    from dynfx.net.pump import Pump
+
+    stop = StopFlag()
+    pump = Pump(engine, transport)
+    try:
+        if args.headless:
+            pump.run(args.duration, stop)
+        else:
+            from dynfx.viewer.grid import GridTool
+            from dynfx.viewer.shell import options_from_args, run_tool
+
+            run_tool(
+                GridTool(engine, pump, title=title, duration=args.duration, stop=stop),
+                options_from_args(args),
+            )
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for data, dest in engine.datagrams_to_send(time.monotonic()):
+            transport.send(data, dest)
+        if getattr(engine, "recorder", None) is not None:
+            engine.recorder.close()
+        if args.dump_matrix is not None:
+            write_json(args.dump_matrix, engine.matrix.to_json())
+        transport.close()
+    print(json.dumps(summary()), file=sys.stdout, flush=True)
+    return 0

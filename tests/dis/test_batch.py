@@ -66,7 +66,13 @@ def test_batch_agrees_with_the_object_decoder() -> None:
             r.width
         )
     assert arrays.location.dtype == np.float64 and arrays.location.dtype.byteorder in "=|<"
-    assert arrays.location.flags.c_contiguous
+    # the arrays are views of one native copy: editing them changes what is encoded
+    arrays.appearance[:] = 0
+    again = decode_reply_objects(encode_reply_objects(arrays))
+    assert (
+        again.appearance.tolist() == [0] * 103
+        and again.location.tolist() == arrays.location.tolist()
+    )
 
 
 def test_batch_skips_bad_pdus_and_counts_them() -> None:

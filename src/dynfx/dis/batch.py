@@ -32,32 +32,43 @@ assert WIRE_RECORD.itemsize == RECORD_SIZE
 _HEAD = struct.Struct(">BBBBIHBBHH")  # header + Reply Object padding + count
 
 
+def _native(wire: np.dtype[np.void]) -> np.dtype[np.void]:
+    out = []
+    for name in wire.names or ():
+        dt = wire[name]
+        out.append((name, dt.base.newbyteorder("="), dt.shape))
+    return np.dtype(out)
+
+
+NATIVE_RECORD = _native(WIRE_RECORD)
+
+
 @dataclass
 class RecordArrays:
-    """Reply Object records as arrays (n,) or (n, k), native byte order.
+    """Reply Object records as arrays in native byte order.
 
-    site, host, number, object_id, object_type, object_material : (n,) uint16
-    location : (n, 3) float64; orientation : (n, 3) float32
-    height, length, width : (n, 2) float32; appearance : (n,) uint32
-    errors : the PDUs that were skipped, as DecodeErrors
+    ``records`` is one native structured copy of the wire records; the attributes are views of it
+    (writing to them changes what :func:`encode_records` writes):
+    site, host, number, object_id, object_type, object_material : (n,) uint16;
+    location : (n, 3) float64; orientation : (n, 3) float32; height, length, width : (n, 2)
+    float32; appearance : (n,) uint32. ``errors``: the PDUs that were skipped, as DecodeErrors.
     """
 
-    site: NDArray[np.uint16]
-    host: NDArray[np.uint16]
-    number: NDArray[np.uint16]
-    object_id: NDArray[np.uint16]
-    object_type: NDArray[np.uint16]
-    object_material: NDArray[np.uint16]
-    location: NDArray[np.float64]
-    orientation: NDArray[np.float32]
-    height: NDArray[np.float32]
-    length: NDArray[np.float32]
-    width: NDArray[np.float32]
-    appearance: NDArray[np.uint32]
+    records: NDArray[np.void]
     errors: list[DecodeError] = field(default_factory=list)
 
     def __len__(self) -> int:
-        return int(self.site.shape[0])
+        return int(self.records.shape[0])
+
+    def __getattr__(self, name: str) -> NDArray[np.generic]:
+        if name.startswith("_") or name not in (NATIVE_RECORD.names or ()):
+            raise AttributeError(name)
+        out: NDArray[np.generic] = self.records[name]
+        return out
+
+    @classmethod
+    def empty(cls, n: int) -> RecordArrays:
+        return cls(np.zeros(n, dtype=NATIVE_RECORD))
 
 
 def wire_records(buf: bytes) -> NDArray[np.void]:
@@ -68,26 +79,8 @@ def wire_records(buf: bytes) -> NDArray[np.void]:
 
 
 def to_arrays(wire: NDArray[np.void], errors: list[DecodeError] | None = None) -> RecordArrays:
-    """Native-order arrays of a wire-record view (one copy per field)."""
-
-    def col(name: str, dtype: str) -> NDArray[np.generic]:
-        return np.ascontiguousarray(wire[name], dtype=dtype)
-
-    return RecordArrays(
-        site=col("site", "u2"),  # type: ignore[arg-type]
-        host=col("host", "u2"),  # type: ignore[arg-type]
-        number=col("number", "u2"),  # type: ignore[arg-type]
-        object_id=col("object_id", "u2"),  # type: ignore[arg-type]
-        object_type=col("object_type", "u2"),  # type: ignore[arg-type]
-        object_material=col("object_material", "u2"),  # type: ignore[arg-type]
-        location=col("location", "f8"),  # type: ignore[arg-type]
-        orientation=col("orientation", "f4"),  # type: ignore[arg-type]
-        height=col("height", "f4"),  # type: ignore[arg-type]
-        length=col("length", "f4"),  # type: ignore[arg-type]
-        width=col("width", "f4"),  # type: ignore[arg-type]
-        appearance=col("appearance", "u4"),  # type: ignore[arg-type]
-        errors=errors or [],
-    )
+    """Native-order arrays of a wire-record view (one copy)."""
+    return RecordArrays(wire.astype(NATIVE_RECORD), errors or [])
 
 
 def reply_object_bodies(datagrams: Iterable[bytes]) -> tuple[bytes, list[DecodeError]]:
@@ -152,12 +145,11 @@ def decode_reply_objects(datagrams: Iterable[bytes]) -> RecordArrays:
 
 
 def encode_records(arrays: RecordArrays) -> bytes:
-    """The 80-byte wire records of arrays (the body of Reply Objects, without their 16-byte head)."""
-    n = len(arrays)
-    wire = np.zeros(n, dtype=WIRE_RECORD)
-    for name in ("site", "host", "number", "object_id", "object_type", "object_material", "location",
-                 "orientation", "height", "length", "width", "appearance"):  # fmt: skip
-        wire[name] = getattr(arrays, name)
+    """The 80-byte wire records of arrays (the body of Reply Objects, without their 16-byte head);
+    padding is written as zero."""
+    wire = arrays.records.astype(WIRE_RECORD)
+    wire["_pad0"] = 0
+    wire["_pad1"] = 0
     return wire.tobytes()
 
 
@@ -173,21 +165,18 @@ def encode_reply_objects(
 
     per = records_per_pdu(max_bytes)
     body = encode_records(arrays)
-    out = []
     n = len(arrays)
-    for i in range(0, max(n, 1), per):
-        k = min(per, n - i)
-        head = _HEAD.pack(
-            protocol_version,
-            exercise_id,
-            PduType.REPLY_OBJECT,
-            0,
-            timestamp,
-            LIST_HEAD_SIZE + RECORD_SIZE * k,
-            0,
-            0,
-            0,
-            k,
-        )
-        out.append(head + body[i * RECORD_SIZE : (i + k) * RECORD_SIZE])
+
+    def head(k: int) -> bytes:
+        return _HEAD.pack(
+            protocol_version, exercise_id, PduType.REPLY_OBJECT, 0, timestamp,
+            LIST_HEAD_SIZE + RECORD_SIZE * k, 0, 0, 0, k,
+        )  # fmt: skip
+
+    full = head(per)
+    out = [
+        full + body[i * RECORD_SIZE : (i + per) * RECORD_SIZE] for i in range(0, n - n % per, per)
+    ]
+    if n % per or not n:
+        out.append(head(n % per) + body[(n - n % per) * RECORD_SIZE :])
     return out

@@ -2,8 +2,10 @@
 
 Decoders get their values from ``struct`` unpacking, which already guarantees every integer's range
 and every float's width, so running ``__post_init__`` again would only cost time. ``builder(cls)``
-compiles a positional constructor that writes the slots directly (the slot descriptors bypass the
-frozen ``__setattr__``).
+returns a positional constructor that fills a mutable twin of the frozen, slotted class (same
+slots, so the same memory layout) with plain attribute stores and then gives the object its real
+class: half the cost of writing each slot through its descriptor, and the result is an ordinary
+frozen instance (``==``, ``hash``, ``FrozenInstanceError`` on assignment).
 """
 
 from __future__ import annotations
@@ -17,12 +19,16 @@ T = TypeVar("T")
 
 def builder(cls: type[T]) -> Callable[..., T]:
     names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
-    env: dict[str, Any] = {"_new": object.__new__, "_cls": cls}
-    lines = [f"def build({', '.join(names)}):", "    o = _new(_cls)"]
-    for n in names:
-        env[f"_s_{n}"] = cls.__dict__[n].__set__
-        lines.append(f"    _s_{n}(o, {n})")
-    lines.append("    return o")
-    exec("\n".join(lines), env)  # noqa: S102 - generated from dataclass field names only
+    if tuple(getattr(cls, "__slots__", ())) != tuple(names):
+        raise TypeError(f"builder: {cls.__name__} must be a slotted dataclass")
+    args = ", ".join(names)
+    env: dict[str, Any] = {}
+    body = "\n".join(f"    self.{n} = {n}" for n in names) or "    pass"
+    exec(f"def __init__(self, {args}):\n{body}\n", env)  # noqa: S102 - field names only
+    twin = type(
+        f"_{cls.__name__}Twin", (object,), {"__slots__": tuple(names), "__init__": env["__init__"]}
+    )
+    env = {"_twin": twin, "_cls": cls}
+    exec(f"def build({args}):\n    o = _twin({args})\n    o.__class__ = _cls\n    return o\n", env)  # noqa: S102
     fn: Callable[..., T] = env["build"]
     return fn

@@ -11,6 +11,7 @@ import struct
 from dataclasses import dataclass
 
 from dynfx.dis import _check
+from dynfx.dis._fast import builder
 from dynfx.dis.errors import FieldError
 
 HEADER = struct.Struct(">BBBBIHBB")
@@ -62,25 +63,5 @@ class Header:
         )
 
 
-def _fast_header(
-    version: int,
-    exercise: int,
-    pdu_type: int,
-    family: int,
-    timestamp: int,
-    length: int,
-    status: int,
-    padding: int,
-) -> Header:
-    """Build a Header from unpacked wire values, whose ranges struct already guarantees."""
-    h = object.__new__(Header)
-    _set = object.__setattr__
-    _set(h, "protocol_version", version)
-    _set(h, "exercise_id", exercise)
-    _set(h, "pdu_type", pdu_type)
-    _set(h, "protocol_family", family)
-    _set(h, "timestamp", timestamp)
-    _set(h, "length", length)
-    _set(h, "pdu_status", status)
-    _set(h, "padding", padding)
-    return h
+# Build a Header from unpacked wire values, whose ranges struct already guarantees.
+_fast_header = builder(Header)

@@ -29,6 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--max-missiles", type=int, metavar="N", help="stop firing after N missiles"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the targets")
+    parser.add_argument(
+        "--missile-speed", type=float, default=300.0, metavar="M/S", help="horizontal speed"
+    )
     parser.add_argument("--reconcile-interval", type=float, default=60.0, metavar="SECONDS")
     add_transport_arguments(parser)
     try:
@@ -53,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--fire-interval must be > 0 seconds, got {args.fire_interval}")
     if not args.reconcile_interval > 0:
         raise UserError(f"--reconcile-interval must be > 0 seconds, got {args.reconcile_interval}")
+    if not args.missile_speed > 0:
+        raise UserError(f"--missile-speed must be > 0 m/s, got {args.missile_speed}")
     if args.max_missiles is not None and args.max_missiles < 0:
         raise UserError(f"--max-missiles must be >= 0, got {args.max_missiles}")
     tm = parse_host_key(args.terrain_manager, "--terrain-manager")
@@ -75,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
         auto_fire=args.auto_fire,
         max_missiles=args.max_missiles,
         seed=args.seed,
+        speed=args.missile_speed,
     )
     transport = UdpTransport(tcfg)
     engine = Player(config)

@@ -253,3 +253,26 @@ def test_dissector_prints_the_lua_path(capsys: pytest.CaptureFixture[str]) -> No
     assert main(["pdu", "dissector"]) == 0
     path = Path(capsys.readouterr().out.strip())
     assert path.name == "dynfx_de.lua" and 'Proto("dynfx_de"' in path.read_text()
+
+
+def test_decode_port_filter(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import dpkt
+
+    def frame(payload: bytes, port: int) -> bytes:
+        udp = dpkt.udp.UDP(sport=port, dport=port, data=payload)
+        udp.ulen = len(udp)
+        ip = dpkt.ip.IP(src=b"\x7f\0\0\1", dst=b"\x7f\0\0\1", p=17, data=udp)
+        ip.len = len(ip)
+        return bytes(dpkt.ethernet.Ethernet(type=0x0800, data=ip))
+
+    buf = io.BytesIO()
+    w = dpkt.pcap.Writer(buf)
+    w.writepkt(frame(b"\x00mdns-ish noise", 5353), ts=1.0)
+    w.writepkt(frame(encode_pdu(CM, H6), 3001), ts=2.0)
+    p = tmp_path / "mixed.pcap"
+    p.write_bytes(buf.getvalue())
+    rc, objs, err = decode(capsys, "--port", "3001", str(p))
+    assert rc == 0 and err == "" and [o["pdu_name"] for o in objs] == ["create_modify"]
+    rc, objs, err = decode(capsys, str(p))  # every UDP payload: the noise is a decode error
+    assert len(objs) == 1 and "protocol version 0 is not DIS 4-7" in err
+    assert main(["pdu", "decode", "--port", "70000", str(p)]) == 2

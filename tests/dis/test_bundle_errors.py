@@ -139,3 +139,35 @@ def test_memoryview_and_bytearray_input() -> None:
     for form in (bytearray(data), memoryview(data)):
         (item,) = decode_datagram(form)
         assert isinstance(item, Decoded) and item.pdu == CM
+
+
+def test_decoded_models_are_real_frozen_instances() -> None:
+    import dataclasses
+
+    (item,) = decode_datagram(encode_pdu(ReplyObject((CM, CM))))
+    assert isinstance(item, Decoded)
+    for obj in (item, item.header, item.pdu, item.pdu.records[0], item.pdu.records[0].sequence):
+        assert dataclasses.is_dataclass(obj)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, dataclasses.fields(obj)[0].name, 1)
+    rec = item.pdu.records[0]
+    assert type(rec) is CreateModify and rec == CM and hash(rec) == hash(CM)
+    assert {rec, CM} == {CM}
+
+
+def test_point_object_state_crater() -> None:
+    from dynfx.dis import PointObjectState
+    from dynfx.dis.point_object import CRATER_OBJECT_TYPE, crater_appearance
+
+    app = crater_appearance(diameter_m=12.4, depth_m=1.5)
+    assert app == 12 | (150 << 8)
+    assert crater_appearance(999, 9) == 255 | (255 << 8)  # saturates at the 8-bit fields
+    pos = PointObjectState(
+        (1, 2, 3), update_number=4, location=(6e6, 1.0, 2.0), specific_appearance=app
+    )
+    data = encode_pdu(pos, Header(protocol_version=7))
+    assert len(data) == 88 and data[2] == 43 and data[3] == 9
+    assert data[28:32] == bytes(CRATER_OBJECT_TYPE)
+    assert struct.unpack_from(">I", data, 68)[0] == app
+    (item,) = decode_datagram(data)
+    assert isinstance(item, Decoded) and item.pdu == pos

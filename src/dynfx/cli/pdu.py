@@ -46,6 +46,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "so that decode | encode keeps them",
     )
     d.add_argument("--strict", action="store_true", help="exit 1 if anything failed to decode")
+    d.add_argument(
+        "--port",
+        type=int,
+        metavar="N",
+        help="captures: only UDP datagrams to or from port N (default: every UDP payload)",
+    )
     e = sub.add_parser("encode", help="JSON Lines in; raw, hex or pcap out")
     e.add_argument(
         "path", metavar="PATH|-", nargs="?", default="-", help="JSON Lines (default: stdin)"
@@ -99,7 +105,7 @@ def _looks_hex(data: bytes) -> bool:
 
 
 def _datagrams(
-    name: str, data: bytes, fmt: str, problems: list[str]
+    name: str, data: bytes, fmt: str, problems: list[str], port: int | None = None
 ) -> Iterator[tuple[int, dict[str, Any], bytes]]:
     """(datagram index, extra JSON keys, payload) for each datagram of the input."""
     if fmt == "auto":
@@ -119,7 +125,14 @@ def _datagrams(
             raise UserError(f"{name}: not a pcap or pcapng file (unknown magic number)")
         cap = read_capture(data)
         problems.extend(cap.problems)
-        for i, d in enumerate(cap.datagrams):
+        grams = cap.datagrams
+        if port is not None:
+            grams = [
+                d
+                for d in grams
+                if port in (d.src[1] if d.src else None, d.dst[1] if d.dst else None)
+            ]
+        for i, d in enumerate(grams):
             yield i, {"frame": d.frame, "time": d.time}, d.payload
         return
     if fmt == "raw":
@@ -142,13 +155,15 @@ def _datagrams(
 
 def _decode(args: argparse.Namespace) -> int:
     name, data = _read_input(args.path)
+    if args.port is not None and not 0 < args.port < 65536:
+        raise UserError(f"--port: {args.port} is not a UDP port 1-65535")
     problems: list[str] = []
     out = sys.stdout
     err = sys.stderr
     errors: Counter[str] = Counter()
     pdus = 0
     reported = 0
-    for index, extra, payload in _datagrams(name, data, args.input, problems):
+    for index, extra, payload in _datagrams(name, data, args.input, problems, args.port):
         for p in problems[reported:]:
             err.write(f"dynfx pdu decode: {name}: {p}\n")
         reported = len(problems)

@@ -8,7 +8,6 @@ error, because no later PDU boundary can be found.
 
 from __future__ import annotations
 
-import struct
 from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -159,11 +158,7 @@ def decode_datagram(
                 pdu = codec.decode(buf, off, length)
         except Malformed as m:
             out.append(DecodeError(ptype, off, m.reason, m.kind, m.offset, buf[off : off + length]))
-        except (
-            struct.error,
-            ValueError,
-            IndexError,
-        ) as exc:  # a layout bug must not kill a receiver
+        except Exception as exc:  # a decoder bug must not kill a receiver: counted as "internal"
             out.append(
                 DecodeError(
                     ptype,

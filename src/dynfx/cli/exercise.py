@@ -198,11 +198,20 @@ def run(args: argparse.Namespace) -> int:
     return 0 if all(verdict.values()) else 1
 
 
+def default_cloud() -> object:
+    """The exercise's cloud when no file is given: 40 puffs of 60 m, normal at depth 3 — under the
+    wind simulator's 50-puff rule that is 50 such clouds, 2000 puffs (the thesis's third scene)."""
+    from dynfx.clouds.cloudfile import CloudDesign
+    from dynfx.clouds.distributions import Distribution
+
+    return CloudDesign(puff_count=40, scale=60.0).with_distribution(Distribution.NORMAL, depth=3)
+
+
 def _clouds(args: argparse.Namespace, seed: int) -> tuple[object, object]:
-    from dynfx.clouds.cloudfile import CloudDesign, load
+    from dynfx.clouds.cloudfile import load
     from dynfx.winds.scenario import make_scenario
 
-    design = load(args.cloud_file) if args.cloud_file else CloudDesign()
+    design = load(args.cloud_file) if args.cloud_file else default_cloud()
     field = None
     if args.wind is not None:
         from dynfx.winds.weather import load_wind

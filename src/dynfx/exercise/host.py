@@ -10,12 +10,9 @@ arrives, so source addresses stay true for the terrain manager's filter) -> the 
 from __future__ import annotations
 
 import argparse
-import heapq
 import json
 import os
-import selectors
 import signal
-import socket
 import sys
 import time
 from collections.abc import Mapping
@@ -29,6 +26,9 @@ from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.targets import Target
 from dynfx.explosions.form import ExplodableForm
 from dynfx.net.faults import FaultInjector, FaultSpec
+from dynfx.net.faulty import FaultyTransport
+from dynfx.net.pump import Pump
+from dynfx.net.udp import TransportConfig, UdpTransport
 from dynfx.terrain.player import Player, PlayerConfig
 
 Addr = tuple[str, int]
@@ -58,11 +58,14 @@ class ExerciseHost:
         index: int,
         forms: Mapping[str, ExplodableForm],
         clock: Any = time.monotonic,
+        epoch: float | None = None,
     ) -> None:
         self.plan = plan
         self.role = role
         self.index = index
         self.clock = clock
+        self.epoch = time.time() if epoch is None else epoch  # the exercise's start, wall clock
+        self.explosion_times: dict[str, float] = {}
         self.address: Addr = plan.player(index) if role == "player" else plan.view
         host = plan.host_id(role, index)
         config = PlayerConfig(
@@ -89,83 +92,48 @@ class ExerciseHost:
                 seed=plan.seed * 1000 + host,
             )
         )
-        self.peers = [p for p in plan.peers() if p != self.address]
-        self._held: list[tuple[float, int, bytes, Addr]] = []
-        self._n = 0
+        inner = UdpTransport(
+            TransportConfig(
+                "unicast", self.address, tuple(p for p in plan.peers() if p != self.address)
+            )
+        )
+        self.transport = FaultyTransport(
+            inner,
+            self.faults,
+            clock,
+            tap=plan.tap,
+            on_send=lambda d: self._observe(d, self.address, self.clock()),
+        )
+        self.pump_ = Pump(self.engine, self.transport, clock=clock, on_datagram=self._observe)
         self.joined_at: float | None = None
         self.reconciled_at: list[float] = []
-        self.sock = _bind(self.address)
-        self._sel = selectors.DefaultSelector()
-        self._sel.register(self.sock, selectors.EVENT_READ)
 
     # ----- the loop -------------------------------------------------------------------------
     def pump(self, timeout: float = 0.0) -> None:
         """Receive, run due timers and send; wait at most ``timeout`` seconds for traffic."""
-        now = self.clock()
         if self.joined_at is None:
-            self.joined_at = now
-        wait = timeout
-        nt = self.engine.next_timer()
-        if nt is not None:
-            wait = max(0.0, min(wait, nt - now))
-        if self._held:
-            wait = max(0.0, min(wait, self._held[0][0] - now))
-        if self._sel.select(wait):
-            self._receive(self.clock())
+            self.joined_at = self.clock()
+        self.pump_.poll(timeout)
         now = self.clock()
-        while self._held and self._held[0][0] <= now:
-            _, _, data, addr = heapq.heappop(self._held)
-            self._deliver(data, addr, now)
-        nt = self.engine.next_timer()
-        if nt is not None and nt <= now:
-            self.engine.handle_timer(now)
-        self._send(now)
-        self._events(now)
+        while (ev := self.engine.next_event()) is not None:
+            if ev.kind == "reconciled":
+                self.reconciled_at.append(now)
         self.blasts.advance(now)
 
-    def _receive(self, now: float) -> None:
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                return
-            except OSError:  # ICMP errors from a peer that is not up yet
-                continue
-            for at in self.faults.schedule(now):
-                self._n += 1
-                heapq.heappush(self._held, (at, self._n, data, addr))
-
-    def _deliver(self, data: bytes, addr: Addr, now: float) -> None:
-        self.engine.receive_datagram(data, addr, now)
+    def _observe(self, data: bytes, addr: Addr, now: float) -> None:
         for item in decode_datagram(data):
             if (
                 isinstance(item, Decoded)
                 and type(item.pdu) is Detonation
                 and item.header.exercise_id == self.plan.exercise_id
             ):
-                self.blasts.observe(item.pdu, now)
-
-    def _send(self, now: float) -> None:
-        for data, dest in self.engine.datagrams_to_send(now):
-            for peer in self.peers if dest is None else [dest]:
-                try:
-                    self.sock.sendto(data, peer)
-                except OSError:
-                    self.engine.stats.drops["send_failed"] += 1
-            if dest is not None and dest != self.plan.tap:
-                try:  # the tap hears unicast replies too, as a sniffer on the wire would
-                    self.sock.sendto(data, self.plan.tap)
-                except OSError:
-                    pass
-
-    def _events(self, now: float) -> None:
-        while (ev := self.engine.next_event()) is not None:
-            if ev.kind == "reconciled":
-                self.reconciled_at.append(now)
+                ex = self.blasts.observe(item.pdu, now)
+                if ex is not None:
+                    key = "{}:{}:{}".format(*ex.target.entity)
+                    self.explosion_times[key] = round(time.time() - self.epoch, 3)
 
     def close(self) -> None:
-        self._sel.close()
-        self.sock.close()
+        self.transport.close()
 
     # ----- what it reports ------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
@@ -186,6 +154,7 @@ class ExerciseHost:
             "missiles_fired": self.engine.fired,
             "explosions": len(self.blasts.explosions),
             "explosion_digests": self.blasts.digests(),
+            "explosion_times": self.explosion_times,
             "pdus_sent": sum(stats["pdus_out"].values()),
             "pdus_received": sum(stats["pdus_in"].values()),
             "stats": stats,
@@ -195,18 +164,6 @@ class ExerciseHost:
                 "reordered": self.faults.reordered,
             },
         }
-
-
-def _bind(address: Addr) -> socket.socket:
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-    try:
-        sock.bind(address)
-    except OSError as exc:
-        sock.close()
-        raise UserError(f"cannot bind {address[0]}:{address[1]}: {exc.strerror}") from None
-    sock.setblocking(False)
-    return sock
 
 
 def load_forms(plan: ExercisePlan) -> dict[str, ExplodableForm]:
@@ -227,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         plan = ExercisePlan.load(args.plan)
-        host = ExerciseHost(plan, "player", args.index, load_forms(plan))
+        t0 = float(os.environ.get("DYNFX_EXERCISE_T0", time.time()))
+        host = ExerciseHost(plan, "player", args.index, load_forms(plan), epoch=t0)
     except UserError as exc:
         print(f"dynfx exercise host: error: {exc}", file=sys.stderr)
         return 2
@@ -239,7 +197,6 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGINT, on_term)
-    t0 = float(os.environ.get("DYNFX_EXERCISE_T0", time.time()))
     try:
         while not stop:
             host.pump(0.05)

@@ -25,7 +25,7 @@ from typing import Any
 from dynfx.errors import UserError
 from dynfx.exercise.capture import CaptureTap, pdu_type_names, write_pcap
 from dynfx.exercise.host import ExerciseHost, load_forms
-from dynfx.exercise.plan import ExercisePlan
+from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.report import traffic_summary, write_report
 
 SETTLE_S = 8.0
@@ -60,7 +60,9 @@ class Exercise:
         self.epoch = time.time()
         self.forms = load_forms(self.plan)
         self.tap = CaptureTap(self.plan.tap, self.t0)
-        self.host = ExerciseHost(self.plan, "view", 0, self.forms, clock=self.elapsed)
+        self.host = ExerciseHost(
+            self.plan, "view", 0, self.forms, clock=self.elapsed, epoch=self.epoch
+        )
         self._late_started = False
         self._stopped_firing = False
         self._done = False
@@ -75,30 +77,33 @@ class Exercise:
     # ----- processes ------------------------------------------------------------------------
     def _terrain_manager(self) -> Process:
         addr, port = self.plan.terrain_manager
-        peers = ",".join(f"{a}:{p}" for a, p in self.plan.peers() if (a, p) != (addr, port))
+        argv = [
+            sys.executable,
+            "-m",
+            "dynfx",
+            "terrain-manager",
+            "--headless",
+            "--site",
+            str(SITE),
+            "--host",
+            str(TERRAIN_MANAGER_HOST),
+            "--bind",
+            f"{addr}:{port}",
+            "--exercise",
+            str(self.plan.exercise_id),
+            "--protocol-version",
+            str(self.plan.protocol_version),
+            "--db",
+            str(self.out / "terrain.sqlite"),
+            "--dump-matrix",
+            str(self.out / "hosts" / "terrain-manager.json"),
+        ]
+        for a, p in self.plan.peers():
+            if (a, p) != (addr, port):
+                argv += ["--peer", f"{a}:{p}"]
         return Process(
             "terrain-manager",
-            [
-                sys.executable,
-                "-m",
-                "dynfx",
-                "terrain-manager",
-                "--headless",
-                "--bind",
-                f"{addr}:{port}",
-                "--peers",
-                peers,
-                "--exercise-id",
-                str(self.plan.exercise_id),
-                "--site",
-                "1",
-                "--host",
-                "1",
-                "--db",
-                str(self.out / "terrain.sqlite"),
-                "--dump-matrix",
-                str(self.out / "hosts" / "terrain-manager.json"),
-            ],
+            argv,
             self.out / "hosts" / "terrain-manager.json",
             self.out / "hosts" / "terrain-manager.log",
         )
@@ -199,7 +204,7 @@ class Exercise:
             {
                 "name": "terrain-manager",
                 "address": "{}:{}".format(*self.plan.terrain_manager),
-                "objects": tm.get("objects") if tm else None,
+                "objects": tm.get("records") if tm else None,
                 "terrain_digest": tm_digest or "",
                 "pdus_sent": _total(tm, "pdus_out"),
                 "pdus_received": _total(tm, "pdus_in"),
@@ -220,15 +225,30 @@ class Exercise:
         )
         digests = {h["name"]: h.get("terrain_digest", "") for h in hosts}
         identical = bool(tm_digest) and all(d == tm_digest for d in digests.values())
+        # Detonations are events: compare the explosions every host had time to hear, i.e. those
+        # that happened before the last second of the run (a missile launched just before firing
+        # stopped may land while the processes are being stopped)
+        cutoff = self.plan.duration_s + self.settle_s - 1.0
+        first_seen: dict[str, float] = {}
+        for h in hosts:
+            for tid, at in (h.get("explosion_times") or {}).items():
+                first_seen[tid] = min(at, first_seen.get(tid, at))
+        compared = {tid for tid, at in first_seen.items() if at < cutoff}
         explosion_digests: dict[str, set[str]] = {}
         for h in hosts:
             for tid, dg in (h.get("explosion_digests") or {}).items():
-                explosion_digests.setdefault(tid, set()).add(dg)
+                if tid in compared:
+                    explosion_digests.setdefault(tid, set()).add(dg)
         explosions_identical = all(len(v) == 1 for v in explosion_digests.values())
-        every_host_saw_all = all(
-            len(h.get("explosion_digests") or {}) == len(explosion_digests)
+        # a late joiner cannot have seen what exploded before it joined (Detonation PDUs are events,
+        # not terrain state): every host that was there from the start must have seen every one
+        from_start = [
+            h
             for h in hosts
-            if h["name"] != "terrain-manager" and not h.get("missing")
+            if h["name"] != "terrain-manager" and not h.get("late") and not h.get("missing")
+        ]
+        every_host_saw_all = all(
+            compared <= set(h.get("explosion_digests") or {}) for h in from_start
         )
         late = next((h for h in hosts if h.get("late")), None)
         late_info: dict[str, Any] = {}

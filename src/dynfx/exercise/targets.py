@@ -7,6 +7,7 @@ third-party model. ``--models`` replaces it with any model the viewer can load (
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,34 +23,62 @@ _BOXES: tuple[
     ("gun", (0.0, 2.6, 2.1), (0.12, 1.9, 0.12), (0.20, 0.21, 0.16, 1.0)),
 )
 
-_FACES = (  # corner indices of a box's 8 corners, counter-clockwise seen from outside
-    (0, 1, 3, 2),  # -x
-    (4, 6, 7, 5),  # +x
-    (0, 4, 5, 1),  # -y
-    (2, 3, 7, 6),  # +y
-    (0, 2, 6, 4),  # -z
-    (1, 5, 7, 3),  # +z
-)
+PLATE_M = 1.0  # edge of the plates each face is cut into
+
+
+def _face_grid(
+    corner: tuple[float, float, float], u: tuple[float, float, float], v: tuple[float, float, float]
+) -> list[list[tuple[float, float, float]]]:
+    """A box face from ``corner`` spanned by edge vectors ``u`` and ``v``, cut into about 1 m
+    quads: an explosion tears a vehicle into plates, not into whole sides."""
+    lu = math.sqrt(sum(c * c for c in u))
+    lv = math.sqrt(sum(c * c for c in v))
+    nu, nv = max(1, math.ceil(lu / PLATE_M)), max(1, math.ceil(lv / PLATE_M))
+
+    def at(i: int, j: int) -> tuple[float, float, float]:
+        a, b = i / nu, j / nv
+        return (
+            corner[0] + a * u[0] + b * v[0],
+            corner[1] + a * u[1] + b * v[1],
+            corner[2] + a * u[2] + b * v[2],
+        )
+
+    return [
+        [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]
+        for i in range(nu)
+        for j in range(nv)
+    ]
+
+
+def _box_faces(
+    c: tuple[float, float, float], h: tuple[float, float, float]
+) -> list[tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]]:
+    """(corner, u, v) of a box's six faces, u x v pointing outwards (counter-clockwise outside)."""
+    x0, y0, z0 = c[0] - h[0], c[1] - h[1], c[2] - h[2]
+    dx, dy, dz = 2 * h[0], 2 * h[1], 2 * h[2]
+    return [
+        ((x0, y0, z0), (0, 0, dz), (0, dy, 0)),  # -x
+        ((x0 + dx, y0, z0), (0, dy, 0), (0, 0, dz)),  # +x
+        ((x0, y0, z0), (dx, 0, 0), (0, 0, dz)),  # -y
+        ((x0, y0 + dy, z0), (0, 0, dz), (dx, 0, 0)),  # +y
+        ((x0, y0, z0), (0, dy, 0), (dx, 0, 0)),  # -z
+        ((x0, y0, z0 + dz), (dx, 0, 0), (0, dy, 0)),  # +z
+    ]
 
 
 def target_egg() -> str:
-    """The default target model as egg text (Z-up, metres)."""
+    """The default target model as egg text (Z-up, metres), every face cut into plates."""
     lines = ["<CoordinateSystem> { Z-up }", "<Group> target {"]
-    for name, (cx, cy, cz), (hx, hy, hz), rgba in _BOXES:
-        corners = [
-            (cx + sx * hx, cy + sy * hy, cz + sz * hz)
-            for sx in (-1, 1)
-            for sy in (-1, 1)
-            for sz in (-1, 1)
-        ]
+    for name, centre, half, rgba in _BOXES:
+        quads = [q for face in _box_faces(centre, half) for q in _face_grid(*face)]
         lines.append(f"  <VertexPool> {name}_v {{")
-        for i, (x, y, z) in enumerate(corners):
+        for i, (x, y, z) in enumerate(p for q in quads for p in q):
             lines.append(f"    <Vertex> {i} {{ {x:.3f} {y:.3f} {z:.3f} }}")
         lines.append("  }")
         lines.append(f"  <Group> {name} {{")
         r, g, b, a = rgba
-        for face in _FACES:
-            refs = " ".join(str(i) for i in face)
+        for k in range(len(quads)):
+            refs = " ".join(str(4 * k + i) for i in range(4))
             lines.append(
                 f"    <Polygon> {{ <RGBA> {{ {r} {g} {b} {a} }} "
                 f"<VertexRef> {{ {refs} <Ref> {{ {name}_v }} }} }}"

@@ -72,7 +72,7 @@ class Shot:
 
 def overview(centre: tuple[float, float]) -> Shot:
     cx, cy = centre
-    return Shot((cx - 2600.0, cy - 3400.0, 1150.0), (cx, cy + 400.0, 150.0))
+    return Shot((cx - 1800.0, cy - 3200.0, 260.0), (cx + 300.0, cy + 1500.0, 1150.0))
 
 
 def close_look(
@@ -156,7 +156,8 @@ class BattlefieldTool(Tool):
         self.lit = app.render.attachNewNode("lit")
         self.lit.setLight(sun_np)
         self.lit.setLight(app.render.attachNewNode(amb))
-        self.stratus = StratusNode(app.render, self.atmosphere, ground=False)
+        # the ground is the stratus node's: its shader fogs per fragment, as the layer closes in
+        self.stratus = StratusNode(app.render, self.atmosphere, ground=True)
         self._ground(app)
         self._targets(app)
         self.puffs = PuffField(
@@ -167,16 +168,8 @@ class BattlefieldTool(Tool):
         self._place_eye(self.home)
 
     def _ground(self, app: ViewerApp) -> None:
-        from panda3d.core import CardMaker, LineSegs
+        from panda3d.core import LineSegs
 
-        cm = CardMaker("ground")
-        cm.setFrame(-40_000.0, 40_000.0 + WORLD_SIZE, -40_000.0, 40_000.0 + WORLD_SIZE)
-        g = app.render.attachNewNode(cm.generate())
-        g.setP(-90)
-        g.setColor(*self.atmosphere.ground_color, 1.0)
-        g.setLightOff(1)
-        g.setBin("background", 0)
-        g.setDepthWrite(False)
         segs = LineSegs("grid")
         segs.setThickness(1.0)
         segs.setColor(0.25, 0.3, 0.18, 1.0)
@@ -185,10 +178,7 @@ class BattlefieldTool(Tool):
             segs.drawTo(i, WORLD_SIZE, 0.2)
             segs.moveTo(0, i, 0.2)
             segs.drawTo(WORLD_SIZE, i, 0.2)
-        grid = app.render.attachNewNode(segs.create())
-        grid.setLightOff(1)
-        grid.setBin("background", 1)
-        grid.setDepthWrite(False)
+        _flat(app.render.attachNewNode(segs.create()), 1)
 
     def _targets(self, app: ViewerApp) -> None:
         from dynfx.viewer.models import load_node
@@ -288,21 +278,23 @@ class BattlefieldTool(Tool):
             if not self.atmosphere.stratus.shown:
                 self.on_key("c")
             s = self.atmosphere.stratus
-            self._queue.insert(
-                0,
+            cx, cy = self.centre
+            self._queue[0:0] = [
                 (
-                    "inside the stratus layer",
-                    Shot(
-                        (self.centre[0], self.centre[1] - 900.0, 0.5 * (s.bottom + s.top)),
-                        (self.centre[0], self.centre[1] + 2000.0, 0.5 * (s.bottom + s.top)),
-                    ),
+                    "below the stratus layer",
+                    Shot((cx, cy - 2500.0, 250.0), (cx, cy + 1500.0, s.bottom)),
                     2.0,
                 ),
-            )
+                (
+                    "entering the stratus layer",
+                    Shot((cx, cy - 900.0, s.bottom - 120.0), (cx, cy + 2000.0, s.bottom - 100.0)),
+                    2.0,
+                ),
+            ]
         if self.mode != "director":
             return
         if self._current is not None and wall >= self._current[2]:
-            if self._current[0] == "inside the stratus layer" and self.atmosphere.stratus.shown:
+            if self._current[0] == "entering the stratus layer" and self.atmosphere.stratus.shown:
                 self.on_key("c")
             self._current = None
             self._place_eye(self.home)
@@ -352,7 +344,7 @@ class BattlefieldTool(Tool):
             rx = max(abs(rec.length[1] - rec.length[0]) / 2.0, 1.0)
             ry = max(abs(rec.width[1] - rec.width[0]) / 2.0, 1.0)
             depth = max(abs(rec.height[1] - rec.height[0]), 0.5)
-            np_.setPos(rec.location[0], rec.location[1], 0.05)
+            np_.setPos(rec.location[0], rec.location[1], 0.15)
             np_.setScale(rx, ry, depth)
             self._crater_nodes[key] = np_
 
@@ -431,6 +423,18 @@ class BattlefieldTool(Tool):
             "samples": samples,
             "counts_last": self.counts(),
         }
+
+
+def _flat(node: Any, sort: int) -> None:
+    """Ground and grid: drawn first, unlit and unfogged (fixed-function fog is per vertex, and on
+    cards kilometres wide it would grey the whole ground out), never in the depth buffer."""
+    node.setLightOff(1)
+    node.setShaderOff(1)
+    node.setFogOff(2)
+    node.setTwoSided(True)
+    node.setBin("background", sort)
+    node.setDepthWrite(False)
+    node.setDepthTest(False)
 
 
 def _disc(

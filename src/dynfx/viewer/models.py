@@ -477,8 +477,10 @@ def polygon_geosets(data: Any, model_dir: Path) -> tuple[list[GeoSet], dict[str,
         for piece in pieces:
             k = len(piece)
             b = buckets.setdefault(
-                (texture if has_uv else None, k), {"pos": [], "uv": [], "pc": [], "vc": []}
+                (texture if has_uv else None, k),
+                {"pos": [], "uv": [], "pc": [], "vc": [], "nrm": []},
             )
+            b["nrm"].append([list(v.getNormal()) if v.hasNormal() else None for v in piece])
             b["pos"].append([list(v.getPos3()) for v in piece])
             b["uv"].append([list(v.getUv()) if v.hasUv() else [0.0, 0.0] for v in piece])
             b["pc"].append(pc)
@@ -507,12 +509,18 @@ def polygon_geosets(data: Any, model_dir: Path) -> tuple[list[GeoSet], dict[str,
             else:
                 binding, colours = Binding.PER_PRIMITIVE, per
         tex = np.array(b["uv"]).reshape(m * k, 2) if all(b["has_uv"]) else None
+        normals, normal_binding = None, Binding.OFF
+        if all(n is not None for row in b["nrm"] for n in row):
+            normals = np.array(b["nrm"], dtype=np.float64).reshape(m * k, 3)
+            normal_binding = Binding.PER_VERTEX
         out.append(
             GeoSet(
                 primitive=Primitive.QUADS if k == 4 else Primitive.TRIANGLES,
                 coords=pos.reshape(m * k, 3),
                 colors=colours,
                 color_binding=binding,
+                normals=normals,
+                normal_binding=normal_binding,
                 texcoords=tex,
                 texture=texture if tex is not None else None,
             )

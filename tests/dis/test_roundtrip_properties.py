@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
 from typing import Any
 
 from hypothesis import HealthCheck, given, settings
@@ -35,7 +36,10 @@ from dynfx.dis import (
 from dynfx.dis.destructible import MAX_REPLY_RECORDS, MAX_SEQUENCE_ENTRIES
 from dynfx.dis.jsonio import from_json, to_json
 
-SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+EXAMPLES = 1000 if os.environ.get("DYNFX_FULL") == "1" else 60
+SETTINGS = settings(
+    max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
 
 u8 = st.integers(0, 0xFF)
 u16 = st.integers(0, 0xFFFF)

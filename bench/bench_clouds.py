@@ -16,6 +16,8 @@ puffs cannot be displayed completely at ... 10 frames per second"), measured on 
 clouds spread over the thesis's 10 km wind world: one cloud filling the view costs fill rate, not
 puffs, and on a software renderer stays near the same frame rate whatever its puff count.
 
+Ratios against the baseline: frames/s (higher is better) and CPU time per still frame
+(``still_cpu_saving`` = baseline CPU ms / contender CPU ms), which other processes disturb less.
 Timing: llvmpipe renders asynchronously, so frames are timed in segments that end with a read-back
 of the frame (which waits for the rendering); the read-back is part of every contender's time.
 Prints one JSON document. ``--full`` runs more frames, a finer 10 frames/s search and 1280x720
@@ -87,11 +89,12 @@ class Bench:
         self.base.win.getScreenshot(self._img)  # waits until the frame is really drawn
 
     def _segment_ms(self, frames: int, before_frame: Any) -> float:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for i in range(frames):
             before_frame(i)
             self.base.graphicsEngine.renderFrame()
         self._finish()
+        self.last_cpu_ms = (time.process_time() - c0) * 1000.0 / frames
         return (time.perf_counter() - t0) * 1000.0 / frames
 
     def scene(
@@ -133,8 +136,12 @@ class Bench:
             self.base.graphicsEngine.renderFrame()
         self._finish()
         # the median of three segments: other processes on a shared machine make single runs noisy
-        thirds = [self._segment_ms(max(1, still // 3), lambda i: place(eye)) for _ in range(3)]
-        still_ms = sorted(thirds)[1]
+        thirds = []
+        for _ in range(3):
+            thirds.append(
+                (self._segment_ms(max(1, still // 3), lambda i: place(eye)), self.last_cpu_ms)
+            )
+        still_ms, still_cpu = sorted(thirds)[1]
         # drive straight through the middle, from the framing view to as far beyond the cloud
         far = eye + np.array([0.0, 2.0 * abs(eye[1]), 0.0])
         path = [eye + (far - eye) * (k / max(drive - 1, 1)) for k in range(drive)]
@@ -146,6 +153,9 @@ class Bench:
         drive_mean = sum(seg_ms) / len(seg_ms)
         return {
             "still_fps": round(1000.0 / still_ms, 2),
+            # CPU time of this process (all rasteriser threads) per frame: what the work costs,
+            # less disturbed than the frame rate by other processes on a shared machine
+            "still_cpu_ms_per_frame": round(still_cpu, 2),
             "drive_worst_fps": round(1000.0 / max(seg_ms), 2),
             "drive_mean_fps": round(1000.0 / drive_mean, 2),
             "triangles": int(n * (6 if contender == "instanced_sprite" else 18)),
@@ -254,11 +264,13 @@ def main(argv: list[str] | None = None) -> int:
         for c in contenders:
             row[c] = bench.scene(c, n, rows, depth, still, drive)
         base_still = row["node_per_puff"]["still_fps"]
+        base_cpu = row["node_per_puff"]["still_cpu_ms_per_frame"]
         base_drive = row["node_per_puff"]["drive_worst_fps"]
         row["ratio_vs_baseline"] = {
             c: {
                 "still": round(row[c]["still_fps"] / base_still, 2),
                 "drive_worst": round(row[c]["drive_worst_fps"] / base_drive, 2),
+                "still_cpu_saving": round(base_cpu / row[c]["still_cpu_ms_per_frame"], 2),
             }
             for c in contenders[:2]
         }

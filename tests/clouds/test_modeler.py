@@ -180,3 +180,13 @@ def test_every_appendix_sequence_exists():
 
 def test_write_without_file_is_reported():
     assert "no file" in (_m().press("w").message or "")
+
+
+def test_modifier_presses_never_break_a_sequence():
+    # what a window reports when a person types "r a +": shift is held for the "+"
+    m = _m()
+    before = m.design.material.ambient[0]
+    m.press_all("r a shift shift-= +")
+    assert m.design.material.ambient[0] == pytest.approx(before + 0.1)
+    m.press_all("l lcontrol p +")
+    assert m.design.light.quadrant == 4

@@ -193,8 +193,28 @@ def _build_sequences() -> dict[tuple[str, ...], tuple[str, Action]]:
 
 SEQUENCES = _build_sequences()
 PREFIXES = {k[:i] for k in SEQUENCES for i in range(1, len(k))}
-# Keys the viewer handles itself (the eye, the statistics overlay, exit); they never break a sequence.
+# Keys the viewer handles itself (the statistics overlay, exit); they never break a sequence.
 PASS_THROUGH = {"q", "escape"}
+# Modifier keys arrive as presses of their own ("shift", then "+"), and some windows also report
+# "shift-=" beside the typed "+": neither is part of a sequence.
+MODIFIERS = {
+    "shift",
+    "lshift",
+    "rshift",
+    "control",
+    "lcontrol",
+    "rcontrol",
+    "alt",
+    "lalt",
+    "ralt",
+    "meta",
+    "lmeta",
+    "rmeta",
+    "caps_lock",
+    "num_lock",
+    "scroll_lock",
+}
+MODIFIER_PREFIXES = ("shift-", "alt-", "meta-")
 
 
 @dataclass
@@ -236,7 +256,7 @@ class Modeler:
 
     def press(self, key: str) -> Feedback:
         """Feed one key press (Panda3D's name)."""
-        if key in PASS_THROUGH:
+        if key in PASS_THROUGH or key in MODIFIERS or key.startswith(MODIFIER_PREFIXES):
             return Feedback()
         if key in UNDO_KEYS:
             self.pending = ()

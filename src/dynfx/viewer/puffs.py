@@ -248,7 +248,7 @@ class PuffField:
         np_.setShaderInput("sun_ambient", _rgb(light.sun_ambient))
         np_.setShaderInput("sun_color", _rgb(light.sun_color))
         np_.setShaderInput("model_ambient", _rgb(light.model_ambient))
-        np_.setShaderInput("sun_dir", _rgb(tuple(sun_direction(light.quadrant).tolist())))  # type: ignore[arg-type]
+        np_.setShaderInput("sun_dir", _rgb(tuple(sun_direction(light.quadrant).tolist())))
         np_.setShaderInput("two_sided", 1 if light.two_sided else 0)
 
     def eye_position(self) -> npt.NDArray[np.float64]:

@@ -49,6 +49,8 @@ SCRIPT = textwrap.dedent(
                      "triangles": f.triangle_count, "px": shot()}
         f.update(centres[:1], [5], Material(alpha=0.0), Light())
         out[form]["px_clear"] = shot()
+        f.update(np.array([[0, 1, 0], [0, 50, 0]], np.float32), [5, 5], white, Light())
+        out[form]["inside"] = {"count": f.count, "given": f.given, "order": f.order.tolist()}
         f.remove()
 
     f = PuffField(base.render, 4, form="sprite")
@@ -114,3 +116,9 @@ def test_node_per_puff_baseline_draws_one_node_per_puff(probe):
     n = probe["nodes"]
     assert n["children"] == 2 and n["triangles"] == 36
     assert min(n["px"][0]) > 0.4
+
+
+@pytest.mark.parametrize("form", ["sprite", "classic"])
+def test_a_puff_the_eye_is_inside_is_not_drawn(probe, form):
+    # the puff 1 m away has radius 5: the eye is inside it; the one 50 m away is drawn
+    assert probe[form]["inside"] == {"count": 1, "given": 2, "order": [1]}

@@ -40,8 +40,13 @@ ASSETS = Path(__file__).resolve().parent / "assets"
 SHADERS = Path(__file__).resolve().parent / "shaders"
 FORMS = ("sprite", "classic")
 
+# Puffs whose centre is nearer the eye than NEAR_CUT of their radius are not drawn; up to one radius
+# they fade in.
+NEAR_CUT = 0.3
+
 _VERT = """
 #version 330
+#define NEAR_CUT %(near)s
 uniform mat4 p3d_ModelViewProjectionMatrix;
 uniform mat4 p3d_ModelViewMatrix;
 uniform mat4 p3d_ProjectionMatrix;
@@ -66,6 +71,7 @@ out vec2 uv;
 out vec3 lit_front;
 out vec3 lit_back;
 out float fog_f;
+out float near_fade;
 vec3 light(vec3 n) {
     return clamp((model_ambient + sun_ambient) * puff_ambient
                  + max(dot(n, sun_dir), 0.0) * sun_color * puff_diffuse, 0.0, 1.0);
@@ -74,6 +80,9 @@ void main() {
     vec4 d = texelFetch(puff_data, gl_InstanceID);
     uv = p3d_MultiTexCoord0;
     vec3 pos_view;
+    // a puff the eye is inside fades out instead of filling the view with one smeared sprite
+    float dc = length((p3d_ModelViewMatrix * vec4(d.xyz, 1.0)).xyz);
+    near_fade = clamp((dc - NEAR_CUT * d.w) / ((1.0 - NEAR_CUT) * d.w), 0.0, 1.0);
     if (sprite == 1) {
         vec4 c = p3d_ModelViewMatrix * vec4(d.xyz, 1.0);
         c.xy += p3d_Vertex.xy * d.w;
@@ -110,6 +119,7 @@ in vec2 uv;
 in vec3 lit_front;
 in vec3 lit_back;
 in float fog_f;
+in float near_fade;
 out vec4 frag;
 void main() {
     vec4 tex = texture(p3d_Texture0, uv);
@@ -120,7 +130,7 @@ void main() {
         vec3 lit = gl_FrontFacing ? lit_front : lit_back;
         c = vec4(lit * (1.0 - tex.rgb) + tex.rgb, puff_alpha * tex.a);  // PFTE_BLEND, white
     }
-    frag = vec4(mix(fog_color.rgb, c.rgb, fog_f), c.a);
+    frag = vec4(mix(fog_color.rgb, c.rgb, fog_f), c.a * near_fade);
 }
 """
 
@@ -203,7 +213,8 @@ class PuffField:
         self.nodepath.setTwoSided(True)
         self.nodepath.setLightOff(1)
         self.nodepath.setBin("transparent", 10)
-        self.nodepath.setShader(Shader.make(Shader.SL_GLSL, _VERT, _FRAG))
+        vert = _VERT % {"near": repr(NEAR_CUT)}
+        self.nodepath.setShader(Shader.make(Shader.SL_GLSL, vert, _FRAG))
         self.nodepath.setTexture(texture if texture is not None else load_puff_texture(), 1)
         self.nodepath.setShaderInput("sprite", 1 if form == "sprite" else 0)
         self._camera = camera
@@ -211,6 +222,7 @@ class PuffField:
         self._buffer: Any = None
         self._grow(max(1, int(max_puffs)))
         self.count = 0
+        self.given = 0
         self.order: npt.NDArray[np.intp] = np.zeros(0, dtype=np.intp)
         top = self.nodepath.getTop()
         default_fog_inputs(top)
@@ -279,6 +291,12 @@ class PuffField:
         e = self.eye_position() if eye is None else np.asarray(eye, dtype=np.float64)
         d2 = np.sum((c - e.astype(np.float32)) ** 2, axis=1)
         self.order = np.argsort(-d2, kind="stable")
+        # the nearest come last: drop those the eye is inside (the shader fades them to nothing)
+        inside = int(np.count_nonzero(d2 < (NEAR_CUT * s) ** 2))
+        if inside:
+            self.order = self.order[: n - inside]
+        self.given = n
+        n = len(self.order)
         data = np.empty((n, 4), dtype=np.float32)
         data[:, :3] = c[self.order]
         data[:, 3] = s[self.order]

@@ -8,11 +8,13 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 pytest.importorskip("panda3d")
 
 from dynfx.errors import UserError  # noqa: E402
-from dynfx.explosions.form import Binding, _polygon_normals  # noqa: E402
+from dynfx.explosions.form import Binding, _polygon_normals, convert  # noqa: E402
 from dynfx.viewer.models import _format, load_explodable, load_model, load_node  # noqa: E402
 
 
@@ -39,8 +41,8 @@ def panda_triangles(root: Any) -> tuple[np.ndarray, np.ndarray]:
                     (rows[:, 0:3].astype(np.float64) @ m[:3, :3] + m[3, :3]).reshape(-1, 3, 3)
                 )
                 cols.append(rows[:, 6:10].reshape(-1, 3, 4))
-    t = np.concatenate(tris)
-    c = np.concatenate(cols)
+    t = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+    c = np.concatenate(cols) if cols else np.zeros((0, 3, 4))
     _, ok = _polygon_normals(t)
     return t[ok], c[ok]
 
@@ -154,3 +156,59 @@ def test_model_without_triangles_is_refused(tmp_path: Path) -> None:
     )
     with pytest.raises(UserError, match="no triangles"):
         load_explodable(egg)
+
+
+def _strips_node(coords: np.ndarray, strips: list[list[int]], fan: bool) -> Any:
+    from panda3d.core import (
+        Geom,
+        GeomNode,
+        GeomTrifans,
+        GeomTristrips,
+        GeomVertexData,
+        GeomVertexFormat,
+        NodePath,
+    )
+
+    vdata = GeomVertexData("t", GeomVertexFormat.getV3(), Geom.UHStatic)
+    vdata.setNumRows(len(coords))
+    vdata.modifyArray(0).modifyHandle().copyDataFrom(coords.astype(np.float32))
+    prim = (GeomTrifans if fan else GeomTristrips)(Geom.UHStatic)
+    for strip in strips:
+        for i in strip:
+            prim.addVertex(i)
+        prim.closePrimitive()
+    geom = Geom(vdata)
+    geom.addPrimitive(prim)
+    node = GeomNode("t")
+    node.addGeom(geom)
+    return NodePath(node)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(min_value=4, max_value=30).flatmap(
+        lambda nv: st.tuples(
+            st.just(nv),
+            st.lists(
+                st.lists(st.integers(min_value=0, max_value=nv - 1), min_size=3, max_size=12),
+                min_size=1,
+                max_size=6,
+            ),
+            st.booleans(),
+            st.integers(min_value=0, max_value=2**31 - 1),
+        )
+    )
+)
+def test_random_strips_and_fans_match_decompose(
+    case: tuple[int, list[list[int]], bool, int],
+) -> None:
+    from dynfx.viewer.models import geosets_from_node
+
+    nv, strips, fan, seed = case
+    coords = np.random.default_rng(seed).uniform(-5, 5, (nv, 3))
+    root = _strips_node(coords, strips, fan)
+    expected, _ = panda_triangles(root)  # Panda3D drops repeated-index triangles; zero-area out
+    form = convert(geosets_from_node(root))
+    got = np.concatenate([s.positions for s in form.sets]) if form.sets else np.zeros((0, 3, 3))
+    assert got.shape == expected.shape
+    assert np.allclose(got, expected, atol=1e-5)

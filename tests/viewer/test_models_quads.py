@@ -144,3 +144,28 @@ def test_source_polygons_keep_texture_and_coordinates() -> None:
     b = np.concatenate([theirs.positions.reshape(-1, 3), theirs.texcoords.reshape(-1, 2)], axis=1)
     key = lambda m: m[np.lexsort(np.round(m, 5).T[::-1])]  # noqa: E731
     assert np.allclose(key(a), key(b), atol=1e-5)
+
+
+def test_instance_transforms_apply_and_group_transforms_do_not_move_vertices(
+    tmp_path: Path,
+) -> None:
+    # egg vertices are in world space, except under an <Instance>, whose vertices are local
+    egg = tmp_path / "xf.egg"
+    egg.write_text(
+        "<CoordinateSystem> { Z-up }\n"
+        "<Group> g { <Transform> { <Translate> { 5 0 0 } }\n"
+        "  <VertexPool> vp { <Vertex> 0 { 0 0 0 } <Vertex> 1 { 1 0 0 } <Vertex> 2 { 0 1 0 }"
+        " <Vertex> 3 { 1 1 0 } }\n"
+        "  <Polygon> { <VertexRef> { 0 1 3 2 <Ref> { vp } } } }\n"
+        "<Instance> h { <Transform> { <Translate> { 0 0 7 } }\n"
+        "  <VertexPool> vq { <Vertex> 0 { 0 0 0 } <Vertex> 1 { 1 0 0 } <Vertex> 2 { 0 1 0 } }\n"
+        "  <Polygon> { <VertexRef> { 0 1 2 <Ref> { vq } } } }\n"
+    )
+    ours = load_explodable(egg)
+    theirs = load_explodable(egg, keep_quads=False)  # where Panda3D draws them
+    assert ours.num_quads == 1 and ours.num_triangles == 1
+    assert np.allclose(ours.sets[0].positions, [[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]])
+    assert np.allclose(ours.sets[1].positions, [[[0, 0, 7], [1, 0, 7], [0, 1, 7]]])
+    lo1, hi1 = ours.bounds()
+    lo2, hi2 = theirs.bounds()
+    assert np.allclose(lo1, lo2) and np.allclose(hi1, hi2)

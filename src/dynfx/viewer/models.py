@@ -399,18 +399,19 @@ def _egg_of(filename: Any, text: str) -> tuple[Any, Any, list[str]]:
 
 
 def _polygons(data: Any) -> list[Any]:
+    """Every EggPolygon under ``data`` in file order (depth first, iteratively)."""
     from panda3d.egg import EggGroupNode, EggPolygon
 
     out: list[Any] = []
-    stack = [data]
+    stack = [iter(list(data.getChildren()))]
     while stack:
-        node = stack.pop()
-        for child in reversed(list(node.getChildren())):
-            if isinstance(child, EggPolygon):
-                out.append(child)
-            elif isinstance(child, EggGroupNode):
-                stack.append(child)
-    out.reverse()
+        child = next(stack[-1], None)
+        if child is None:
+            stack.pop()
+        elif isinstance(child, EggPolygon):
+            out.append(child)
+        elif isinstance(child, EggGroupNode):
+            stack.append(iter(list(child.getChildren())))
     return out
 
 
@@ -438,14 +439,16 @@ def _triangulate(verts: list[Any]) -> list[list[Any]]:
 def polygon_geosets(data: Any, model_dir: Path) -> tuple[list[GeoSet], dict[str, int], set[str]]:
     """Geo-sets of an egg's polygons: flat convex quads kept as quads, the others triangulated.
 
-    Egg vertices are in world coordinates whatever the group transforms, so no transform is
-    applied. Colours: vertex colours per vertex, otherwise polygon colours per primitive (or
+    Transforms are flattened into the vertices (``<Instance>`` vertices are local). Colours: vertex colours per vertex, otherwise polygon colours per primitive (or
     overall when one colour covers all), keyed by texture.
     """
     from panda3d.core import CS_zup_right, Filename, getModelPath
 
     if data.getCoordinateSystem() != CS_zup_right:
         data.setCoordinateSystem(CS_zup_right)
+    # egg vertices are in world space except under an <Instance> (or a <DCS> that keeps its
+    # local frame); applying every transform to the vertices gives world space throughout
+    data.flattenTransforms()
     counts: dict[str, int] = {}
     missing: set[str] = set()
     buckets: dict[tuple[str | None, int], dict[str, list[Any]]] = {}

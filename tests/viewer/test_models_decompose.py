@@ -212,3 +212,20 @@ def test_random_strips_and_fans_match_decompose(
     got = np.concatenate([s.positions for s in form.sets]) if form.sets else np.zeros((0, 3, 3))
     assert got.shape == expected.shape
     assert np.allclose(got, expected, atol=1e-5)
+
+
+def test_bam_files_load(tmp_path: Path) -> None:
+    root, _ = load_node("teapot")
+    bam = tmp_path / "teapot.bam"
+    assert root.writeBamFile(str(bam))
+    form = load_explodable(bam)  # bam has no source polygons: Panda3D's triangles
+    assert form.num_triangles == load_model("teapot").explodable().num_triangles
+
+
+def test_broken_openflight_file_is_one_clear_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.flt"
+    bad.write_bytes(b"\x00\x01garbage" * 10)
+    with pytest.raises(UserError, match=r"bad\.flt"):
+        load_explodable(bad)
+    with pytest.raises(UserError, match=r"bad\.flt"):
+        load_explodable(bad, keep_quads=False)

@@ -191,6 +191,8 @@ def test_a_batch_steps_each_explosion_bit_for_bit_as_alone() -> None:
         assert got.step == alone.step
         assert digest(got) == digest(alone)
     assert batch.num_fragments == 4 * form.num_fragments
+    pose = batch.pose(handles[2])
+    assert np.array_equal(pose.centres, batch.state(handles[2]).centres)
     # an explosion joining late catches up to the batch's time
     late = detonate(form, (0, -1, 1), EventId(1, 1, 9), p, time=0.5)
     h = batch.add(late)

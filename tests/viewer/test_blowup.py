@@ -88,12 +88,31 @@ def test_shooting_a_model_in_front_explodes_it(tmp_path: Path, shared_data: Path
 
 
 def test_a_shot_at_empty_sky_is_a_miss(tmp_path: Path) -> None:
-    out, _, dump, stats = blowup(tmp_path, "miss", [("0 -20 0", "teapot")], frames=4, keys="s")
+    # the teapot stands in front, but ten presses of keypad 8 aim the cross-hair above it
+    keys = " ".join(["8"] * 10 + ["s"])
+    out, shot, dump, stats = blowup(
+        tmp_path, "miss", [("0 12 -1.5", "teapot")], frames=16, keys=keys
+    )
     assert "blowup: miss" in out.stdout
     last = stats["frames"][-1]["counts"]
     assert last["misses"] == 1 and last["hits"] == 0 and last["explosions"] == 0
     d = np.load(dump)
     assert np.array_equal(d["positions"], d["rest_positions"])
+    # the miss is said on screen: the message line (yellow text) at the bottom centre
+    img = image(shot)
+    h, w = img.shape[:2]
+    bottom = img[int(0.8 * h) :, int(0.25 * w) : int(0.75 * w)]
+    yellow = (bottom[..., 0] > 0.8) & (bottom[..., 1] > 0.8) & (bottom[..., 2] < 0.6)
+    assert yellow.sum() > 20
+
+
+def test_no_message_without_a_shot(tmp_path: Path) -> None:
+    _, shot, _, _ = blowup(tmp_path, "quiet", [("0 12 -1.5", "teapot")], frames=3)
+    img = image(shot)
+    h, w = img.shape[:2]
+    bottom = img[int(0.8 * h) :, int(0.25 * w) : int(0.75 * w)]
+    yellow = (bottom[..., 0] > 0.8) & (bottom[..., 1] > 0.8) & (bottom[..., 2] < 0.6)
+    assert yellow.sum() == 0
 
 
 def test_turning_round_then_shooting_hits_the_model_behind(tmp_path: Path) -> None:

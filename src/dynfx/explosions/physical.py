@@ -368,6 +368,14 @@ def advance(params: PhysicalParams, state: FragmentState, steps: int) -> Fragmen
     return state
 
 
+@dataclass(frozen=True)
+class BatchPose:
+    """Centres (n, 3) and orientations (n, 4) of one explosion in a batch."""
+
+    centres: F64
+    orientations: F64
+
+
 class ExplosionBatch:
     """Many explosions' fragments in one set of arrays, stepped together on the global step grid.
 
@@ -477,6 +485,12 @@ class ExplosionBatch:
             orientations=self.orientations[sl].copy(),
             resting=self.resting[sl].copy(),
         )
+
+    def pose(self, handle: int) -> BatchPose:
+        """One explosion's centres and orientations as views (no copies; valid until the next
+        step or add): what a renderer needs every frame."""
+        sl = self._slices[handle]
+        return BatchPose(self.centres[sl], self.orientations[sl])
 
     def settled(self, handle: int) -> bool:
         return bool(self.resting[self._slices[handle]].all())

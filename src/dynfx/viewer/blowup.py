@@ -225,10 +225,10 @@ class BlowupTool(Tool):
                 if not e.finished:
                     target.explosion = thesis_step(self.thesis, e, dt)
                     target.dirty = True
-            elif isinstance(e, FragmentState) and target.handle is not None:
-                if not self.batch.settled(target.handle) or not e.settled:
-                    target.explosion = self.batch.state(target.handle)
-                    target.dirty = True
+            elif isinstance(e, FragmentState) and target.handle is not None and not e.settled:
+                # the batch stepped it; its last settling step still has to be drawn
+                target.explosion = self.batch.state(target.handle)
+                target.dirty = True
 
     def sync(self) -> None:
         for target in self.targets:

@@ -244,46 +244,89 @@ def main() -> int:
     n = 200_000 if args.full else 20_000
     n_records = 200_000 if args.full else 20_000
     reps = 5 if args.full else 3
+    rounds = 3 if args.full else 2
 
     loads = workloads()
     grams = {k: [encode_pdu(p, h) for p, h in v] for k, v in loads.items()}
     ro = reply_objects(n_records)
-    ours: dict[str, float] = {}
+    nrec = sum((len(g) - 16) // 80 for g in ro)
+    kinds = {"entity_state": ENTITY_STATE, "fire": FIRE, "detonation": DETONATION}
+
+    # the workloads, each checked before it is timed (what we time must be right)
+    timed: dict[str, tuple[Callable[[], object], int]] = {}
     for name, gs in grams.items():
         loop = (gs * (n // len(gs) + 1))[:n]
-        ours[name + "_decode"] = best(lambda loop=loop: [decode_datagram(g) for g in loop], n, reps)  # type: ignore[misc]
         items = [decode_datagram(g)[0] for g in gs]
-        assert all(isinstance(i, Decoded) for i in items)
         pairs = [(i.pdu, i.header) for i in items if isinstance(i, Decoded)]
-        assert [encode_pdu(p, h) for p, h in pairs] == gs  # what we time is right
+        assert len(pairs) == len(gs) and [encode_pdu(p, h) for p, h in pairs] == gs
         lp = (pairs * (n // len(pairs) + 1))[:n]
-        ours[name + "_encode"] = best(lambda lp=lp: [encode_pdu(p, h) for p, h in lp], n, reps)  # type: ignore[misc]
-        kind = {"entity_state": ENTITY_STATE, "fire": FIRE, "detonation": DETONATION}[name]
-        ours[name + "_batch_decode"] = best(
-            lambda loop=loop, kind=kind: decode_batch(loop, kind), n, reps
+        chunks = [loop[i : i + BATCH] for i in range(0, n, BATCH)]
+        kind = kinds[name]
+        batches = [decode_batch(c, kind) for c in chunks]
+        assert sum(map(len, batches)) == n and [g for b in batches for g in encode_batch(b)] == loop
+        timed[name + "_decode"] = (lambda loop=loop: [decode_datagram(g) for g in loop], n)  # type: ignore[misc]
+        timed[name + "_encode"] = (lambda lp=lp: [encode_pdu(p, h) for p, h in lp], n)  # type: ignore[misc]
+        timed[name + "_batch_decode"] = (
+            lambda c=chunks, k=kind: [decode_batch(x, k) for x in c],
+            n,
         )  # type: ignore[misc]
-        batch = decode_batch(loop, kind)
-        assert len(batch) == n and encode_batch(batch) == loop
-        ours[name + "_batch_encode"] = best(lambda batch=batch: encode_batch(batch), n, reps)  # type: ignore[misc]
-    nrec = sum((len(g) - 16) // 80 for g in ro)
-    ours["reply_object_records_decode"] = best(lambda: [decode_datagram(g) for g in ro], nrec, reps)
-    ro_chunks = [ro[i : i + BATCH] for i in range(0, len(ro), BATCH)]
-    ours["reply_object_records_batch_decode"] = best(
-        lambda: [decode_reply_objects(c) for c in ro_chunks], nrec, reps
-    )
+        timed[name + "_batch_encode"] = (lambda b=batches: [encode_batch(x) for x in b], n)  # type: ignore[misc]
     decoded = [decode_datagram(g)[0] for g in ro]
     pairs_ro = [(d.pdu, d.header) for d in decoded if isinstance(d, Decoded)]
-    ours["reply_object_records_encode"] = best(
-        lambda: [encode_pdu(p, h) for p, h in pairs_ro], nrec, reps
+    assert [encode_pdu(p, h) for p, h in pairs_ro] == ro
+    ro_chunks = [ro[i : i + BATCH] for i in range(0, len(ro), BATCH)]
+    ro_batches = [decode_reply_objects(c) for c in ro_chunks]
+    assert sum(map(len, ro_batches)) == nrec
+    assert [
+        g for b in ro_batches for g in encode_reply_objects(b, protocol_version=7, timestamp=99)
+    ] == ro
+    timed["reply_object_records_decode"] = (lambda: [decode_datagram(g) for g in ro], nrec)
+    timed["reply_object_records_encode"] = (lambda: [encode_pdu(p, h) for p, h in pairs_ro], nrec)
+    timed["reply_object_records_batch_decode"] = (
+        lambda: [decode_reply_objects(c) for c in ro_chunks],
+        nrec,
     )
-    arrays = decode_reply_objects(ro)
-    assert (
-        len(arrays) == nrec
-        and encode_reply_objects(arrays, protocol_version=7, timestamp=99, exercise_id=1) == ro
+    timed["reply_object_records_batch_encode"] = (
+        lambda: [encode_reply_objects(b, protocol_version=7, timestamp=99) for b in ro_batches],
+        nrec,
     )
-    ours["reply_object_records_batch_encode"] = best(
-        lambda: encode_reply_objects(arrays, protocol_version=7, timestamp=99), nrec, reps
-    )
+
+    peer: dict[str, Any] = {"available": False}
+    python: str | None = None
+    how = "skipped (--no-opendis)"
+    if not args.no_opendis:
+        python, how = ensure_opendis(args.opendis_python)
+        if python is None:
+            peer["reason"] = how
+    spec_doc = {
+        "n": max(2000, n // 10),  # opendis is slow: fewer operations, the same per-op timing
+        "reps": reps,
+        "pdus": {k: [g.hex() for g in v] for k, v in grams.items()},
+        "reply_object": [g.hex() for g in ro[: max(1, len(ro) // 10)]],
+    }
+
+    # interleave the two sides, round by round, and keep each side's best: a busy machine slows
+    # whichever side runs during a burst, and the best of interleaved rounds evens that out
+    ours: dict[str, float] = {}
+    got: dict[str, Any] = {}
+    failure = ""
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "spec.json"
+        spec.write_text(json.dumps(spec_doc))
+        script = Path(tmp) / "peer.py"
+        script.write_text(PEER)
+        for _ in range(rounds):
+            for key, (fn, count) in timed.items():
+                ours[key] = max(ours.get(key, 0.0), best(fn, count, reps))
+            if python is not None and not failure:
+                run = subprocess.run(
+                    [python, str(script), str(spec)], capture_output=True, text=True, timeout=3600
+                )
+                if run.returncode != 0:
+                    failure = f"opendis peer failed: {run.stderr.strip().splitlines()[-1:]}"
+                    continue
+                for k, v in json.loads(run.stdout).items():
+                    got[k] = max(got.get(k, 0.0), v) if isinstance(v, float) else v
 
     result: dict[str, Any] = {
         "benchmark": "dis codec",
@@ -291,60 +334,40 @@ def main() -> int:
         "ops_per_workload": n,
         "reply_object_records": nrec,
         "repeats_best_of": reps,
+        "interleaved_rounds": rounds,
         "batch_datagrams_per_call": BATCH,
         "python": sys.version.split()[0],
         "dynfx_ops_per_s": {k: round(v) for k, v in ours.items()},
     }
-    peer: dict[str, Any] = {"available": False}
-    if not args.no_opendis:
-        python, how = ensure_opendis(args.opendis_python)
-        if python is None:
-            peer["reason"] = how
-        else:
-            with tempfile.TemporaryDirectory() as tmp:
-                spec = Path(tmp) / "spec.json"
-                peer_n = max(2000, n // 10)  # opendis is slow: fewer operations, same per-op timing
-                spec.write_text(json.dumps({
-                    "n": peer_n, "reps": reps,
-                    "pdus": {k: [g.hex() for g in v] for k, v in grams.items()},
-                    "reply_object": [g.hex() for g in ro[: max(1, len(ro) // 10)]],
-                }))  # fmt: skip
-                script = Path(tmp) / "peer.py"
-                script.write_text(PEER)
-                run = subprocess.run(
-                    [python, str(script), str(spec)], capture_output=True, text=True, timeout=3600
-                )
-            if run.returncode != 0:
-                peer["reason"] = f"opendis peer failed: {run.stderr.strip().splitlines()[-1:]}"
-            else:
-                got = json.loads(run.stdout)
-                peer = {"available": True, "environment": how, "ops_per_s": {}}
-                for k, v in got.items():
-                    if k.endswith("_check") or k.endswith("_equal"):
-                        continue
-                    peer["ops_per_s"][k] = round(v)
-                # sanity: opendis read the same values from the same bytes
-                agree = {}
-                for name, gs in grams.items():
-                    d = decode_datagram(gs[0])[0]
-                    assert isinstance(d, Decoded)
-                    agree[name] = got[name + "_check"] == list(d.pdu.location)
-                first = decoded[0]
-                assert isinstance(first, Decoded)
-                r0 = first.pdu.records[0]
-                agree["reply_object"] = got["reply_object_check"] == [r0.location[0], r0.appearance]
-                agree["reply_object_bytes_equal"] = got["reply_object_bytes_equal"]
-                peer["agrees_with_dynfx"] = agree
-                ratios = {}
-                for k, v in ours.items():
-                    base = k.replace("_batch", "")
-                    if base in got:
-                        ratios[k] = round(v / got[base], 1)
-                result["ratios_vs_opendis"] = ratios
-                result["target_30x_met"] = {
-                    "per_object": {k: r >= 30 for k, r in ratios.items() if "batch" not in k},
-                    "batch": {k: r >= 30 for k, r in ratios.items() if "batch" in k},
-                }
+    if failure:
+        peer["reason"] = failure
+    elif python is not None:
+        peer = {"available": True, "environment": how, "ops_per_s": {}}
+        for k, v in got.items():
+            if not (k.endswith("_check") or k.endswith("_equal")):
+                peer["ops_per_s"][k] = round(v)
+        # sanity: opendis read the same values from the same bytes
+        agree = {}
+        for name, gs in grams.items():
+            d = decode_datagram(gs[0])[0]
+            assert isinstance(d, Decoded)
+            agree[name] = got[name + "_check"] == list(d.pdu.location)
+        first = decoded[0]
+        assert isinstance(first, Decoded)
+        r0 = first.pdu.records[0]
+        agree["reply_object"] = got["reply_object_check"] == [r0.location[0], r0.appearance]
+        agree["reply_object_bytes_equal"] = got["reply_object_bytes_equal"]
+        peer["agrees_with_dynfx"] = agree
+        ratios = {}
+        for k, v in ours.items():
+            base = k.replace("_batch", "")
+            if base in got:
+                ratios[k] = round(v / got[base], 1)
+        result["ratios_vs_opendis"] = ratios
+        result["target_30x_met"] = {
+            "per_object": {k: r >= 30 for k, r in ratios.items() if "batch" not in k},
+            "batch": {k: r >= 30 for k, r in ratios.items() if "batch" in k},
+        }
     result["opendis"] = peer
     result["target_batch_5M_records_per_s_met"] = ours["reply_object_records_batch_decode"] >= 5e6
     print(json.dumps(result, indent=2))

@@ -7,6 +7,7 @@ import numpy as np
 from dynfx.dis import (
     CreateModify,
     Decoded,
+    DecodeError,
     EntityState,
     ReplyObject,
     SequenceRecord,
@@ -80,7 +81,19 @@ def test_batch_skips_bad_pdus_and_counts_them() -> None:
     bad = bytearray(good)
     struct.pack_into(">H", bad, 14, 7)
     arrays = decode_reply_objects([good, bytes(bad), good[:50], b"\x01"])
-    assert len(arrays) == 2 and [e.kind for e in arrays.errors] == ["count", "length"]
+    # the same errors, worded the same, as the object decoder gives
+    assert len(arrays) == 2 and sorted(e.kind for e in arrays.errors) == [
+        "count",
+        "short",
+        "truncated",
+    ]
+    expected = [
+        e
+        for g in (good, bytes(bad), good[:50], b"\x01")
+        for e in decode_datagram(g)
+        if isinstance(e, DecodeError)
+    ]
+    assert sorted(map(str, arrays.errors)) == sorted(map(str, expected))
 
 
 def test_batch_encode_round_trip_and_paging() -> None:

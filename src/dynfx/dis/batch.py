@@ -8,17 +8,17 @@ structure of arrays in native byte order, ready for the terrain's host matrix.
 
 from __future__ import annotations
 
+import dataclasses
 import struct
-from collections.abc import Iterable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from dynfx.dis.bundle import DecodeError
+from dynfx.dis.bundle import DecodeError, decode_datagram
 from dynfx.dis.destructible import LIST_HEAD_SIZE, RECORD_SIZE
 from dynfx.dis.enums import PduType
-from dynfx.dis.header import HEADER_SIZE, MAX_VERSION, MIN_VERSION
 
 WIRE_RECORD = np.dtype(
     [
@@ -83,62 +83,37 @@ def to_arrays(wire: NDArray[np.void], errors: list[DecodeError] | None = None) -
     return RecordArrays(wire.astype(NATIVE_RECORD), errors or [])
 
 
-def reply_object_bodies(datagrams: Iterable[bytes]) -> tuple[bytes, list[DecodeError]]:
-    """The record bytes of every valid Reply Object PDU in the datagrams (bundles walked on the
-    length field), and a DecodeError for each PDU skipped. Other PDU types are passed over."""
-    parts: list[bytes] = []
-    errors: list[DecodeError] = []
-    unpack = _HEAD.unpack_from
-    for data in datagrams:
-        off, n = 0, len(data)
-        while n - off >= HEADER_SIZE:
-            version = data[off]
-            ptype = data[off + 2]
-            length = (data[off + 8] << 8) | data[off + 9]
-            if (
-                not MIN_VERSION <= version <= MAX_VERSION
-                or length < HEADER_SIZE
-                or length > n - off
-            ):
-                errors.append(
-                    DecodeError(
-                        ptype, off, "unusable header (version or length)", "length", 8, data[off:]
-                    )
-                )
-                break
-            if ptype == PduType.REPLY_OBJECT:
-                body = length - LIST_HEAD_SIZE
-                if body < 0 or body % RECORD_SIZE:
-                    errors.append(
-                        DecodeError(
-                            ptype,
-                            off,
-                            f"length field {length} is not 16 + 80n bytes",
-                            "length",
-                            8,
-                            data[off : off + length],
-                        )
-                    )
-                else:
-                    count = unpack(data, off)[-1]
-                    if count != body // RECORD_SIZE:
-                        errors.append(
-                            DecodeError(
-                                ptype,
-                                off,
-                                f"count field says {count} records, the length holds {body // RECORD_SIZE}",
-                                "count",
-                                14,
-                                data[off : off + length],
-                            )
-                        )
-                    else:
-                        parts.append(data[off + LIST_HEAD_SIZE : off + length])
-            off += length
-    return b"".join(parts), errors
+def reply_object_bodies(datagrams: Sequence[bytes]) -> tuple[bytes, list[DecodeError]]:
+    """The record bytes of every valid Reply Object PDU in the datagrams (bundles split on the
+    length field, vectorised across datagrams), and a DecodeError for each PDU skipped (worded as
+    :func:`dynfx.dis.decode_datagram` words it). Other PDU types are passed over."""
+    from dynfx.dis.batch_state import index_datagrams
+
+    idx = index_datagrams(datagrams)
+    sel = np.flatnonzero(idx.pdu_type == PduType.REPLY_OBJECT)
+    start, length = idx.start[sel], idx.length[sel]
+    buf = np.frombuffer(idx.joined, dtype=np.uint8)
+    body = length - LIST_HEAD_SIZE
+    shaped = (body >= 0) & (body % RECORD_SIZE == 0)
+    count = np.full(sel.shape, -1, dtype=np.int64)
+    at = start[shaped]
+    count[shaped] = buf[at + 14].astype(np.int64) << 8 | buf[at + 15]
+    ok = shaped & (count == body // RECORD_SIZE)
+    errors = list(idx.errors)
+    for i in np.flatnonzero(~ok):  # rare: the object decoder words the reason
+        d = int(idx.datagram[sel[i]])
+        o = int(start[i] - idx.dgram_start[d])
+        err = decode_datagram(datagrams[d][o : o + int(length[i])])[0]
+        if isinstance(err, DecodeError):
+            errors.append(dataclasses.replace(err, offset=o))
+    joined = idx.joined
+    spans = zip(
+        (start[ok] + LIST_HEAD_SIZE).tolist(), (start[ok] + length[ok]).tolist(), strict=True
+    )
+    return b"".join([joined[x:y] for x, y in spans]), errors
 
 
-def decode_reply_objects(datagrams: Iterable[bytes]) -> RecordArrays:
+def decode_reply_objects(datagrams: Sequence[bytes]) -> RecordArrays:
     """Every record of every Reply Object PDU in the datagrams, as native arrays."""
     buf, errors = reply_object_bodies(datagrams)
     return to_arrays(wire_records(buf), errors)

@@ -272,3 +272,15 @@ def test_ear_clipping_star_polygons_in_any_plane(
     assert (a @ normal > -1e-12).all()  # no triangle folds over
     expected = 0.5 * np.sum(np.sin(2 * np.pi / k) * np.array(radii) * np.roll(radii, -1))
     assert float((a @ normal).sum()) == pytest.approx(expected, rel=1e-9, abs=1e-12)
+
+
+def test_transform_points_and_compose_match_matrix_products() -> None:
+    from dynfx.explosions.form import compose, transform_points
+
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=(4, 4)), rng.normal(size=(4, 4))
+    a[3] = b[3] = [0, 0, 0, 1]
+    pts = rng.normal(size=(50, 3))
+    homo = np.concatenate([pts, np.ones((50, 1))], axis=1)
+    assert np.allclose(transform_points(pts, a), (homo @ a.T)[:, :3])
+    assert np.allclose(compose(a, b), a @ b)

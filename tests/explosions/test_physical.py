@@ -9,6 +9,7 @@ import sys
 import textwrap
 
 import numpy as np
+import pytest
 
 from dynfx.explosions.form import ExplodableForm, GeoSet, Primitive, convert
 from dynfx.explosions.physical import (
@@ -198,3 +199,12 @@ def test_a_batch_steps_each_explosion_bit_for_bit_as_alone() -> None:
     h = batch.add(late)
     alone = advance_to(p, late, 2.0)
     assert digest(batch.state(h)) == digest(alone)
+
+
+@pytest.mark.parametrize("x", [1e-6, 0.001, 0.5, 1.0, 5.0, 27.0, 1e3, 1e6])
+def test_cube_root_by_arithmetic(x: float) -> None:
+    from dynfx.explosions.physical import cube_root
+
+    y = cube_root(x)
+    assert y == pytest.approx(x ** (1 / 3), rel=4e-16)
+    assert abs(y * y * y - x) <= 4e-16 * x

@@ -284,6 +284,27 @@ class ExplodableForm:
         return pts.min(axis=0), pts.max(axis=0)
 
 
+def transform_points(points: F64, m: F64) -> F64:
+    """(n, 3) ``points`` through the 4x4 column-vector matrix ``m`` (``m @ [p, 1]``), each product
+    written out: no BLAS, whose fused multiply-adds give other bits on other CPUs."""
+    out = np.empty((len(points), 3))
+    for r in range(3):
+        out[:, r] = (points[:, 0] * m[r, 0] + points[:, 1] * m[r, 1] + points[:, 2] * m[r, 2]) + m[
+            r, 3
+        ]
+    return out
+
+
+def compose(a: F64, b: F64) -> F64:
+    """The 4x4 product ``a @ b`` summed in a fixed order on Python floats."""
+    return np.array(
+        [
+            [sum(float(a[r, k]) * float(b[k, c]) for k in range(4)) for c in range(4)]
+            for r in range(4)
+        ]
+    )
+
+
 def corner_mean(positions: F64) -> F64:
     """(n, 3) the mean of each polygon's k corners of (n, k, 3), summed in corner order (the same
     bits on every CPU, unlike a vectorised reduction)."""
@@ -399,9 +420,15 @@ def _polygon_normals(positions: F64) -> tuple[F64, NDArray[np.bool_]]:
         n = np.cross(positions[:, 2] - positions[:, 0], positions[:, 3] - positions[:, 1])
     else:
         n = np.cross(positions[:, 1] - positions[:, 0], positions[:, 2] - positions[:, 0])
-    length = np.sqrt(np.einsum("ij,ij->i", n, n))
+    # written-out sums, not einsum: the same bits on every CPU (the normals feed the motion)
+    length = np.sqrt(n[:, 0] * n[:, 0] + n[:, 1] * n[:, 1] + n[:, 2] * n[:, 2])
     edges = np.roll(positions, -1, axis=1) - positions
-    scale = np.einsum("ijk,ijk->ij", edges, edges).max(axis=1) if len(positions) else np.zeros(0)
+    e2 = (
+        edges[..., 0] * edges[..., 0]
+        + edges[..., 1] * edges[..., 1]
+        + edges[..., 2] * edges[..., 2]
+    )
+    scale = e2.max(axis=1) if len(positions) else np.zeros(0)
     ok = length > DEGENERATE_RELATIVE_AREA * scale
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = n / np.where(ok, length, 1.0)[:, None]

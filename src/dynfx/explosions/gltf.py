@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dynfx.explosions.form import Binding, GeoSet, Primitive
+from dynfx.explosions.form import Binding, GeoSet, Primitive, compose, transform_points
 
 _COMPONENT = {
     5120: np.int8,
@@ -156,7 +156,7 @@ def read_gltf(path: str | Path, z_up: bool = True) -> list[GeoSet]:
             raise GltfError(f"{path}: node graph has a cycle")
         i, parent = stack.pop()
         node = nodes[i]
-        m = parent @ _node_matrix(node)
+        m = compose(parent, _node_matrix(node))
         if "mesh" in node:
             for prim in meshes[node["mesh"]]["primitives"]:
                 g = _primitive(doc, buffers, prim, m)
@@ -175,7 +175,7 @@ def _primitive(
         return None
     kind = _MODES[int(prim.get("mode", 4))]
     pos = _accessor(doc, buffers, attrs["POSITION"])
-    coords = pos @ m[:3, :3].T + m[:3, 3]
+    coords = transform_points(pos, m)
     index = None
     if "indices" in prim:
         index = _accessor(doc, buffers, prim["indices"])[:, 0].astype(np.int64)
@@ -193,7 +193,9 @@ def _primitive(
     normals = None
     normal_binding = Binding.OFF
     if "NORMAL" in attrs:
-        n = _accessor(doc, buffers, attrs["NORMAL"]) @ np.linalg.inv(m[:3, :3])
+        inv_t = np.eye(4)
+        inv_t[:3, :3] = np.linalg.inv(m[:3, :3]).T  # normals: the inverse transpose
+        n = transform_points(_accessor(doc, buffers, attrs["NORMAL"]), inv_t)
         normals = n / np.maximum(np.linalg.norm(n, axis=1), 1e-30)[:, None]
         normal_binding = Binding.PER_VERTEX
     colors = None

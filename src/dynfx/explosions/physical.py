@@ -164,6 +164,17 @@ class FragmentState:
         return int((~self.resting).sum())
 
 
+def cube_root(x: float) -> float:
+    """x^(1/3) by Newton's iteration on IEEE arithmetic (libm's pow may differ between hosts)."""
+    y = max(x, 1.0)
+    for _ in range(200):
+        nxt = (2.0 * y + x / (y * y)) / 3.0
+        if nxt >= y:  # from above, the iteration decreases until it settles
+            break
+        y = nxt
+    return y
+
+
 def step_index(t: float, step_hz: int) -> int:
     """The last whole internal step at or before simulation time ``t`` (tolerant of the rounding
     that summing frame times leaves)."""
@@ -191,7 +202,7 @@ def detonate(
         ground_z = float(form.bounds()[0][2]) if n else 0.0
     offset = centres - impact
     r = np.sqrt(dot3(offset, offset))
-    w13 = p.charge_kg ** (1.0 / 3.0)  # scalars: the same on every host
+    w13 = cube_root(p.charge_kg)
     r_eff = np.maximum(r, p.min_scaled_distance * w13)
     radial = normalise3(offset, fallback=normals)
     incidence = np.abs(dot3(radial, normals))

@@ -36,6 +36,7 @@ from dynfx.explosions.form import (
     GeoSet,
     Primitive,
     convert,
+    transform_points,
     triangulate_polygon,
 )
 from dynfx.explosions.gltf import GltfError, read_gltf
@@ -241,7 +242,7 @@ def geosets_from_node(root: Any) -> list[GeoSet]:
             has_tex = src.hasColumn(InternalName.getTexcoord())
             conv = vdata.convertTo(fmt)
             raw = np.frombuffer(memoryview(conv.getArray(0)), dtype=np.float32).reshape(-1, 12)
-            coords = raw[:, 0:3].astype(np.float64) @ m[:3, :3] + m[3, :3]
+            coords = transform_points(raw[:, 0:3].astype(np.float64), m.T)  # row-vector matrix
             binding, overall, use_vertex = _state_colour(state, has_colour)
             colours: np.ndarray | None = overall
             if use_vertex:
@@ -251,7 +252,9 @@ def geosets_from_node(root: Any) -> list[GeoSet]:
                 colours = (colours * scale).astype(np.float32)
             normals = None
             if has_normal:
-                n = raw[:, 3:6].astype(np.float64) @ np.linalg.inv(m[:3, :3]).T
+                inv_t = np.eye(4)
+                inv_t[:3, :3] = np.linalg.inv(m[:3, :3].T).T  # normals: the inverse transpose
+                n = transform_points(raw[:, 3:6].astype(np.float64), inv_t)
                 normals = n / np.maximum(np.linalg.norm(n, axis=1), 1e-30)[:, None]
             texcoords = raw[:, 10:12].astype(np.float64) if has_tex else None
             texture = _texture_name(state)

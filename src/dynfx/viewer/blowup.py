@@ -9,7 +9,7 @@ each independent. Every model is drawn from its explodable form (``FragmentNode`
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +24,7 @@ from dynfx.explosions.physical import (
     detonate,
 )
 from dynfx.explosions.pick import MAX_RANGE, ray_hit
-from dynfx.explosions.pose import all_vertices, fragment_vertices
+from dynfx.explosions.pose import all_vertices
 from dynfx.explosions.thesis import ThesisParams, ThesisState, thesis_start, thesis_step
 from dynfx.viewer.shell import Tool, ViewerApp
 
@@ -48,7 +48,6 @@ class Target:
     handle: int | None = None  # in the tool's explosion batch (physical motion)
     hit_time: float = 0.0
     dirty: bool = False
-    log: list[str] = field(default_factory=list)
 
     def rest_polygons(self) -> list[np.ndarray]:
         """The intact model's polygons in world coordinates, set by set."""
@@ -299,4 +298,4 @@ class BlowupTool(Tool):
         )
 
 
-__all__ = ["BlowupTool", "fragment_vertices"]
+__all__ = ["BlowupTool", "Target"]

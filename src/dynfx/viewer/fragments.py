@@ -39,7 +39,9 @@ def _expand_colours(s: PolygonSet) -> np.ndarray:
     return s.colors.astype(F32).reshape(n, k, 4)
 
 
-def _formats() -> tuple[Any, Any]:
+def _format() -> Any:
+    """Two arrays: positions and normals (rewritten every frame), colours and texture
+    coordinates (written once)."""
     from panda3d.core import Geom, GeomVertexArrayFormat, GeomVertexFormat, InternalName
 
     dynamic = GeomVertexArrayFormat()
@@ -51,29 +53,20 @@ def _formats() -> tuple[Any, Any]:
     fmt = GeomVertexFormat()
     fmt.addArray(dynamic)
     fmt.addArray(static)
-    return GeomVertexFormat.registerFormat(fmt), None  # (format, reserved)
+    return GeomVertexFormat.registerFormat(fmt)
 
 
 class FragmentNode:
     """A scene node drawing ``form``'s fragments; ``update(pose)`` moves them."""
 
     def __init__(self, parent: Any, form: ExplodableForm, name: str = "fragments") -> None:
-        from panda3d.core import (
-            ColorAttrib,
-            Geom,
-            GeomEnums,
-            GeomNode,
-            GeomTriangles,
-            GeomVertexData,
-            SamplerState,
-            TexturePool,
-        )
+        from panda3d.core import Geom, GeomEnums, GeomNode, GeomTriangles, GeomVertexData
 
         self.form = form
         self.node = GeomNode(name)
         self.path = parent.attachNewNode(self.node)
         self.path.setTwoSided(True)  # tumbling fragments show both faces
-        fmt, _ = _formats()
+        fmt = _format()
         self._vdata: list[Any] = []
         for s in form.sets:
             n, k = len(s), s.corners
@@ -96,14 +89,15 @@ class FragmentNode:
                 arr.modifyHandle().copyDataFrom(np.ascontiguousarray(idx))
             geom = Geom(vdata)
             geom.addPrimitive(prim)
-            state = self._state(s, ColorAttrib, TexturePool, SamplerState)
+            state = self._state(s)
             self.node.addGeom(geom, state)
             self._vdata.append(vdata)
         self.update(RestPose(form))
 
     @staticmethod
-    def _state(s: PolygonSet, ColorAttrib: Any, TexturePool: Any, SamplerState: Any) -> Any:
-        from panda3d.core import RenderState, TextureAttrib
+    def _state(s: PolygonSet) -> Any:
+        """Vertex colours on; the set's texture when its file loads."""
+        from panda3d.core import ColorAttrib, RenderState, TextureAttrib, TexturePool
 
         attribs = [ColorAttrib.makeVertex()]
         if s.texture and s.texcoords is not None and Path(s.texture).is_file():

@@ -30,3 +30,18 @@ def test_bad_file_exits_2_with_one_line(tmp_path, capsys):
     assert err.count("\n") == 0 and "light.quadrant: expected a whole number 1..4, got 0" in err
     assert main(["cloud", "puffs", str(tmp_path / "none.json")]) == 2
     assert "no such cloud file" in capsys.readouterr().err
+
+
+def test_cloudmodeler_refuses_a_missing_folder_without_a_window(tmp_path, capsys):
+    assert main(["cloudmodeler", "-w", str(tmp_path / "no" / "c.json"), "--offscreen"]) == 2
+    assert "folder" in capsys.readouterr().err
+    assert main(["cloudmodeler", "-w", str(tmp_path), "--offscreen"]) == 2
+    assert "is a folder" in capsys.readouterr().err
+
+
+def test_cloud_needs_an_action(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as exc:
+        main(["cloud"])
+    assert exc.value.code == 2

@@ -122,7 +122,7 @@ def _bad(tmp_path, mutate) -> str:
         (lambda d: d.__setitem__("version", 2), "version 2 is newer than this dynfx reads"),
         (lambda d: d.pop("version"), "version: missing"),
         (lambda d: d.__setitem__("format", "other"), "format: expected one of dynfx-cloud"),
-        (lambda d: d.__setitem__("light", [1]), "light: expected an object"),
+        (lambda d: d.__setitem__("light", [1]), "light: expected a JSON object {...}, got a list"),
         (
             lambda d: d["material"].__setitem__("texture_only", 1),
             "material.texture_only: expected true or false",
@@ -176,3 +176,37 @@ def test_save_is_atomic_when_the_write_fails(tmp_path, monkeypatch):
 def test_save_into_missing_folder_is_a_user_error(tmp_path):
     with pytest.raises(UserError, match="does not exist"):
         cf.save(_design(), tmp_path / "nope" / "c.json")
+
+
+@settings(max_examples=300 if os.environ.get("DYNFX_FULL") == "1" else 60, deadline=None)
+@given(data=st.data())
+def test_any_corruption_gives_a_user_error_or_a_valid_design(tmp_path_factory, data):
+    """Truncated, bit-flipped or spliced files never raise anything but UserError."""
+    good = cf.dumps(_design()).encode()
+    kind = data.draw(st.sampled_from(["truncate", "flip", "splice"]))
+    if kind == "truncate":
+        bad = good[: data.draw(st.integers(0, len(good) - 1))]
+    elif kind == "flip":
+        i = data.draw(st.integers(0, len(good) - 1))
+        bad = good[:i] + bytes([good[i] ^ data.draw(st.integers(1, 255))]) + good[i + 1 :]
+    else:
+        i = data.draw(st.integers(0, len(good)))
+        bad = good[:i] + data.draw(st.binary(min_size=1, max_size=12)) + good[i:]
+    p = tmp_path_factory.mktemp("fuzz") / "c.json"
+    p.write_bytes(bad)
+    try:
+        d = cf.load(p)
+    except UserError as exc:
+        assert "\n" not in str(exc) and str(p) in str(exc)
+    else:
+        assert isinstance(d, cf.CloudDesign) and d.puff_count >= 1
+
+
+def test_not_an_object_and_deep_nesting(tmp_path):
+    p = tmp_path / "c.json"
+    p.write_text("[1, 2]")
+    with pytest.raises(UserError, match="document: expected a JSON object"):
+        cf.load(p)
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(UserError, match="not a cloud file"):
+        cf.load(p)

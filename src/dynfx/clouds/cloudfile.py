@@ -155,7 +155,10 @@ class _Reader:
     def __init__(self, path: str, section: str, data: Any) -> None:
         self.path, self.section = path, section
         if not isinstance(data, dict):
-            self.fail(section, f"expected an object, got {type(data).__name__}")
+            got = {list: "a list", str: "a string", bool: "true/false"}.get(
+                type(data), type(data).__name__
+            )
+            self.fail(section or "document", f"expected a JSON object {{...}}, got {got}")
         self.data: dict[str, Any] = data
         self.used: set[str] = set()
 
@@ -335,6 +338,8 @@ def from_dict(doc: Any, path: str = "<cloud>") -> CloudDesign:
 def loads(text: str, path: str = "<cloud>") -> CloudDesign:
     try:
         doc = json.loads(text)
+    except RecursionError:
+        raise UserError(f"{path}: not a cloud file (nested too deeply)") from None
     except json.JSONDecodeError as exc:
         raise UserError(
             f"{path}: not a cloud file (JSON error at line {exc.lineno} column {exc.colno}: {exc.msg};"

@@ -31,7 +31,9 @@ def test_wire_bytes_count_ethernet_framing_and_the_minimum_frame() -> None:
 
 def test_traffic_summary_shares_of_ethernet_by_hand() -> None:
     # two hosts sending 30 Create/Modify PDUs a second each for 10 s (the thesis's first test)
-    dgs = [Datagram(t / 60.0, ("127.0.0.1", 3000), ("127.0.0.2", 3000), b"\0" * 92) for t in range(600)]
+    dgs = [
+        Datagram(t / 60.0, ("127.0.0.1", 3000), ("127.0.0.2", 3000), b"\0" * 92) for t in range(600)
+    ]
     s = traffic_summary(dgs, 10.0, [["CreateModify"]] * 600)
     bits = 600 * (92 + 66) * 8
     assert s["bytes_on_wire"] == 600 * 158
@@ -44,7 +46,14 @@ def test_traffic_summary_shares_of_ethernet_by_hand() -> None:
 
 def test_report_files_and_page(tmp_path: Path) -> None:
     frames = [
-        {"frame": i, "frame_ms": 30.0 + i, "simulate_ms": 1.0, "sync_ms": 2.0, "draw_ms": 20.0, "wall_s": i / 30}
+        {
+            "frame": i,
+            "frame_ms": 30.0 + i,
+            "simulate_ms": 1.0,
+            "sync_ms": 2.0,
+            "draw_ms": 20.0,
+            "wall_s": i / 30,
+        }
         for i in range(20)
     ]
     doc = {
@@ -89,10 +98,26 @@ def test_plan_addresses_round_trip_and_stay_distinct(tmp_path: Path) -> None:
     assert all(isinstance(t, Target) and abs(t.position[0] - 5000) <= 1000 for t in targets)
 
 
-def test_target_model_is_closed_boxes() -> None:
+def test_target_model_is_plated_boxes_facing_outwards(tmp_path: Path) -> None:
+    from dynfx.exercise.targets import _BOXES, write_target_model
+    from dynfx.viewer.models import load_explodable
+
     egg = target_egg()
-    assert egg.count("<Polygon>") == 5 * 6
     assert "Z-up" in egg
+    form = load_explodable(write_target_model(tmp_path / "target.egg"))
+    assert form.num_quads == egg.count("<Polygon>") > 5 * 6, "faces are cut into plates"
+    centres, normals = form.centroids(), form.normals()
+
+    def on_face_facing_out(c: np.ndarray, n: np.ndarray) -> bool:
+        for _, centre, half, _ in _BOXES:
+            d = c - np.asarray(centre)
+            axis = int(np.argmax(np.abs(n)))
+            if abs(abs(d[axis]) - half[axis]) < 1e-3 and np.sign(d[axis]) == np.sign(n[axis]):
+                if all(abs(d[i]) <= half[i] + 1e-3 for i in range(3)):
+                    return True
+        return False
+
+    assert all(on_face_facing_out(c, n) for c, n in zip(centres, normals, strict=True))
 
 
 def test_same_detonation_same_fragments_on_two_hosts() -> None:
@@ -103,8 +128,23 @@ def test_same_detonation_same_fragments_on_two_hosts() -> None:
 
     # a 1 m cube of 12 triangles standing on the ground
     c = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=np.float64)
-    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
-    geoset = GeoSet(primitive=Primitive.TRIANGLES, coords=c, index=np.array(faces, dtype=np.int64).ravel())
+    faces = [
+        (0, 1, 3),
+        (0, 3, 2),
+        (4, 6, 7),
+        (4, 7, 5),
+        (0, 4, 5),
+        (0, 5, 1),
+        (2, 3, 7),
+        (2, 7, 6),
+        (0, 2, 6),
+        (0, 6, 4),
+        (1, 5, 7),
+        (1, 7, 3),
+    ]
+    geoset = GeoSet(
+        primitive=Primitive.TRIANGLES, coords=c, index=np.array(faces, dtype=np.int64).ravel()
+    )
     form = convert([geoset])
     target = Target((1, 100, 1), (500.0, 600.0, 0.0), 30.0, "cube")
     frame = Frame()

@@ -32,6 +32,8 @@ from dynfx.net.udp import TransportConfig, UdpTransport
 from dynfx.terrain.player import Player, PlayerConfig
 
 Addr = tuple[str, int]
+#: Request ID period of the exercise's players: short, so that a lossy exercise settles in seconds
+RECONCILE_S = 2.0
 
 
 def aim_at(plan: ExercisePlan, index: int) -> Any:
@@ -78,7 +80,7 @@ class ExerciseHost:
             fire_interval=plan.fire_interval_s,
             auto_fire=role == "player",
             seed=plan.seed,
-            reconcile_interval=10.0,
+            reconcile_interval=RECONCILE_S,
             aim=aim_at(plan, index) if role == "player" else None,
         )
         self.engine = Player(config)
@@ -94,14 +96,16 @@ class ExerciseHost:
         )
         inner = UdpTransport(
             TransportConfig(
-                "unicast", self.address, tuple(p for p in plan.peers() if p != self.address)
+                "unicast",
+                self.address,
+                tuple(p for p in plan.peers() if p != self.address),
+                tap=plan.tap,
             )
         )
         self.transport = FaultyTransport(
             inner,
             self.faults,
             clock,
-            tap=plan.tap,
             on_send=lambda d: self._observe(d, self.address, self.clock()),
         )
         self.pump_ = Pump(self.engine, self.transport, clock=clock, on_datagram=self._observe)

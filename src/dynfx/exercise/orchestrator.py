@@ -97,6 +97,8 @@ class Exercise:
             str(self.out / "terrain.sqlite"),
             "--dump-matrix",
             str(self.out / "hosts" / "terrain-manager.json"),
+            "--tap",
+            "{}:{}".format(*self.plan.tap),
         ]
         for a, p in self.plan.peers():
             if (a, p) != (addr, port):
@@ -198,16 +200,21 @@ class Exercise:
     def report(self, frames: dict[str, Any], screenshots: dict[str, str]) -> dict[str, Any]:
         """Collect every host's summary and the capture; write the report, pcap and plots."""
         hosts: list[dict[str, Any]] = []
-        tm = _read_json(self.out / "hosts" / "terrain-manager.json")
-        tm_digest = tm.get("digest") if tm else None
+        dump = _read_json(self.out / "hosts" / "terrain-manager.json")  # --dump-matrix
+        tm = _last_json_line(self.processes[0].log) or {}  # its one-line summary at exit
+        tm_digest = dump.get("digest") if dump else None
+        records = [r for h in (dump or {}).get("hosts", []) for r in h.get("records", [])]
+        craters = sum(1 for r in records if r.get("object_type") == 1 and r.get("appearance") != 0)
         hosts.append(
             {
                 "name": "terrain-manager",
                 "address": "{}:{}".format(*self.plan.terrain_manager),
-                "objects": tm.get("records") if tm else None,
+                "objects": sum(1 for r in records if r.get("appearance") != 0),
+                "records": len(records),
                 "terrain_digest": tm_digest or "",
                 "pdus_sent": _total(tm, "pdus_out"),
                 "pdus_received": _total(tm, "pdus_in"),
+                "stats": tm.get("stats", {}),
             }
         )
         for p in self.processes[1:]:
@@ -267,7 +274,6 @@ class Exercise:
                 .get("request_object", 0),
                 "converged": bool(tm_digest) and late.get("terrain_digest") == tm_digest,
             }
-        craters = tm.get("craters", None) if tm else None
         doc: dict[str, Any] = {
             "exercise": {
                 "players": self.plan.players,
@@ -286,15 +292,20 @@ class Exercise:
             "verdict": {
                 "terrain identical on every host": identical,
                 "late joiner converged": bool(late_info.get("converged")),
-                "craters made": (craters or 0) > 0
-                if craters is not None
-                else _crater_count(view) > 0,
+                "craters made": craters > 0,
                 "targets exploded": len(explosion_digests) > 0,
                 "explosion fragments identical on every host": explosions_identical
-                and every_host_saw_all,
+                # with loss a host may miss a Detonation PDU (events are not repaired): then only
+                # the hosts that heard it are compared
+                and (every_host_saw_all or self.plan.loss > 0),
             },
             "terrain": {"manager_digest": tm_digest, "digests": digests, "craters": craters},
             "explosions": {k: sorted(v) for k, v in explosion_digests.items()},
+            "explosions_missed": {
+                h["name"]: sorted(compared - set(h.get("explosion_digests") or {}))
+                for h in from_start
+                if compared - set(h.get("explosion_digests") or {})
+            },
             "hosts": hosts,
             "traffic": traffic,
             "late_joiner": late_info,
@@ -310,10 +321,6 @@ class Exercise:
         return doc
 
 
-def _crater_count(view: dict[str, Any]) -> int:
-    return int(view.get("objects") or 0)
-
-
 def _total(d: dict[str, Any] | None, key: str) -> int | str:
     if not d:
         return ""
@@ -327,6 +334,22 @@ def _read_json(path: Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return data if isinstance(data, dict) else None
+
+
+def _last_json_line(path: Path) -> dict[str, Any] | None:
+    try:
+        lines = path.read_text(errors="replace").strip().splitlines()
+    except OSError:
+        return None
+    for line in reversed(lines):
+        if line.startswith("{"):
+            try:
+                doc = json.loads(line)
+            except ValueError:
+                continue
+            if isinstance(doc, dict):
+                return doc
+    return None
 
 
 def _tail(path: Path, lines: int = 3) -> str:

@@ -52,7 +52,9 @@ def _face_grid(
 
 def _box_faces(
     c: tuple[float, float, float], h: tuple[float, float, float]
-) -> list[tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]]:
+) -> list[
+    tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+]:
     """(corner, u, v) of a box's six faces, u x v pointing outwards (counter-clockwise outside)."""
     x0, y0, z0 = c[0] - h[0], c[1] - h[1], c[2] - h[2]
     dx, dy, dz = 2 * h[0], 2 * h[1], 2 * h[2]

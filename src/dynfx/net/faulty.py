@@ -3,8 +3,7 @@
 Wrapping a host's :class:`dynfx.net.udp.UdpTransport` keeps every datagram's true source address
 (unlike the relay hub), so the terrain manager's source filter works unchanged while each receiver
 sees its own seeded faults. ``on_send`` lets the host see its own datagrams (a host does not
-receive what it sends to its peers). Optionally every datagram sent to one peer only (a reply) is copied to a
-capture ``tap`` too, as a sniffer on a shared wire would see it.
+receive what it sends to its peers).
 """
 
 from __future__ import annotations
@@ -24,14 +23,12 @@ class FaultyTransport:
         inner: UdpTransport,
         faults: FaultInjector,
         clock: Callable[[], float],
-        tap: Addr | None = None,
         on_send: Callable[[bytes], None] | None = None,
     ) -> None:
         self.inner = inner
         self.on_send = on_send
         self.faults = faults
         self.clock = clock
-        self.tap = tap
         self._held: list[tuple[float, int, bytes, Addr]] = []
         self._n = 0
 
@@ -42,8 +39,6 @@ class FaultyTransport:
         if self.on_send is not None:
             self.on_send(data)
         self.inner.send(data, dest)
-        if dest is not None and self.tap is not None and dest != self.tap:
-            self.inner.send(data, self.tap)
 
     def receive(self, limit: int = 1024) -> list[tuple[bytes, Addr]]:
         """What is due now: datagrams that arrived (and were not lost), in their delivery order."""

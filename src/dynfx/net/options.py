@@ -33,6 +33,11 @@ def add_transport_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--headless", action="store_true", help="no grid view")
     g.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this long")
     g.add_argument("--dump-matrix", type=Path, metavar="PATH", help="host matrix JSON at exit")
+    g.add_argument(
+        "--tap",
+        metavar="ADDR:PORT",
+        help="a DIS logger that also gets the datagrams sent to one peer only (replies)",
+    )
 
 
 def check_common(args: argparse.Namespace) -> None:
@@ -63,7 +68,10 @@ def transport_from_args(
         )
     for flag, value in (("--broadcast", args.broadcast), ("--group", args.group)):
         parse_addr(value, flag)
-    return TransportConfig(args.transport, bind, peers, args.broadcast, args.group, args.ttl)
+    tap = parse_addr(args.tap, "--tap", args.port) if args.tap else None
+    return TransportConfig(
+        args.transport, bind, peers, args.broadcast, args.group, args.ttl, tap=tap
+    )
 
 
 def parse_host_key(text: str, flag: str) -> tuple[int, int]:

@@ -53,6 +53,7 @@ class TransportConfig:
     group: str = "239.255.30.0"
     ttl: int = 1
     rcvbuf: int = RCVBUF
+    tap: Addr | None = None  # a logger that also gets every datagram sent to one peer (a reply)
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -141,6 +142,8 @@ class UdpTransport:
         else:
             targets = ((c.group, c.bind[1]),)
         self._remember(data)
+        if dest is not None and c.tap is not None and dest != c.tap:
+            targets = (dest, c.tap)  # on a shared wire a logger would see the reply too
         for t in targets:
             try:
                 self.sock.sendto(data, t)

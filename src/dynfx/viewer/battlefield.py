@@ -48,6 +48,7 @@ from dynfx.winds.scenario import Scenario
 
 CRATER_TYPE = 1
 SHOT_DELAY_S = 0.8  # an event is photographed this long after the eye arrives
+GRACE_S = 6.0  # the longest the view stays up after the exercise to photograph queued events
 
 
 class Runtime(Protocol):
@@ -136,6 +137,7 @@ class BattlefieldTool(Tool):
         self.frame_walls: list[float] = []
         self.frame_report: dict[str, Any] = {}
         self._next_progress = 5.0
+        self._grace_until: float | None = None
 
     # ----- set-up ---------------------------------------------------------------------------
     def setup(self, app: ViewerApp) -> None:
@@ -236,7 +238,16 @@ class BattlefieldTool(Tool):
 
     # ----- the frame ------------------------------------------------------------------------
     def network(self, now: float) -> None:
-        if not self.runtime.tick():
+        if self.runtime.tick():
+            return
+        # the exercise is over: finish photographing what the director still has queued
+        # (a crater made in the last seconds), for at most GRACE_S more seconds
+        if self._grace_until is None:
+            self._grace_until = self.runtime.elapsed() + GRACE_S
+        pending = [c for c, _, _ in self._queue if c not in self.screenshots]
+        if self._current is not None and self._current[0] not in self.screenshots:
+            pending.append(self._current[0])
+        if not pending or self.runtime.elapsed() >= self._grace_until:
             self.app.quit()
 
     def simulate(self, t: float, dt: float) -> None:

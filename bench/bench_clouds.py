@@ -11,6 +11,9 @@ Contenders, measured in the same run and the same window:
   puff (the thesis's pfDCS per puff sharing one pfGeode), fixed-function state, Panda3D's
   back-to-front transparent bin.
 
+Every contender draws the same texture: bilinear (the Cloud Modeler's) for the Table 5 scenes,
+trilinear mipmapped for the far cloud field.
+
 Then the puff count at which each contender falls to 10 frames/s (the thesis: "clouds with over 50
 puffs cannot be displayed completely at ... 10 frames per second"), measured on a field of 50-puff
 clouds spread over the thesis's 10 km wind world: one cloud filling the view costs fill rate, not
@@ -80,7 +83,9 @@ class Bench:
 
         self.base = base
         self.segment = segment
-        self.texture = load_puff_texture()
+        # the modeler's texture (bilinear) for the Table 5 scenes, trilinear for the far field
+        self.texture = load_puff_texture(mipmaps=False)
+        self.far_texture = load_puff_texture(mipmaps=True)
         self.atmosphere = Atmosphere()
         self.ground = StratusNode(base.render, self.atmosphere)
         self._img = PNMImage()
@@ -187,14 +192,14 @@ class Bench:
         cam.setPosHpr(*eye, 0, 12, 0)
         apply_atmosphere(self.base, self.atmosphere, eye[2])
         if contender == "node_per_puff":
-            field: Any = NodePerPuff(self.base.render, self.texture, form="classic")
+            field: Any = NodePerPuff(self.base.render, self.far_texture, form="classic")
             field.update(centres, sizes)
 
             def place() -> None:
                 pass
         else:
             field = PuffField(
-                self.base.render, len(centres), self.texture, form=contender.split("_")[1]
+                self.base.render, len(centres), self.far_texture, form=contender.split("_")[1]
             )
 
             def place() -> None:

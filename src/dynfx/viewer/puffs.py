@@ -135,8 +135,13 @@ void main() {
 """
 
 
-def load_puff_texture(path: Path | None = None) -> Any:
-    """The committed generated puff texture (clamped, mipmapped), as a Panda3D Texture."""
+def load_puff_texture(path: Path | None = None, mipmaps: bool = True) -> Any:
+    """The committed generated puff texture (clamped), as a Panda3D Texture.
+
+    ``mipmaps=True`` filters trilinearly, which keeps far, small puffs from shimmering; a view of
+    near puffs (the Cloud Modeler's) looks the same with plain bilinear filtering, which costs
+    about 30 % less time per frame on the fill-bound software renderer.
+    """
     from panda3d.core import Filename, SamplerState, Texture
 
     tex = Texture("puff")
@@ -145,7 +150,7 @@ def load_puff_texture(path: Path | None = None) -> Any:
         raise FileNotFoundError(p)
     tex.setWrapU(SamplerState.WM_clamp)
     tex.setWrapV(SamplerState.WM_clamp)
-    tex.setMinfilter(SamplerState.FT_linear_mipmap_linear)
+    tex.setMinfilter(SamplerState.FT_linear_mipmap_linear if mipmaps else SamplerState.FT_linear)
     tex.setMagfilter(SamplerState.FT_linear)
     return tex
 

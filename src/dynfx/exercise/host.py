@@ -37,12 +37,17 @@ RECONCILE_S = 2.0
 
 
 def aim_at(plan: ExercisePlan, index: int) -> Any:
-    """The gunner of player ``index``: every other missile at a target, the rest at open ground."""
-    targets = plan.targets
+    """The gunner of player ``index``: its share of the targets (target j belongs to player
+    j mod players), one missile each on its even shots; every other missile at open ground.
+
+    Each target is hit once: a Detonation PDU is an event that no reconciliation repeats, so a
+    second hit would explode the target again on a host that missed the first (a late joiner).
+    """
+    mine = [t for j, t in enumerate(plan.targets) if j % plan.players == index]
 
     def aim(rng: Any, launcher: tuple[float, float, float], shot: int) -> tuple[Any, Any]:
-        if targets and shot % 2 == 0:
-            t: Target = targets[(shot // 2 + index) % len(targets)]
+        if shot % 2 == 0 and shot // 2 < len(mine):
+            t: Target = mine[shot // 2]
             x, y, _ = t.position
             return (x, y, 1.0), t.entity  # the hull, about a metre above the ground
         return None, None  # the engine's own choice: somewhere on open ground

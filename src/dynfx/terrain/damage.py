@@ -92,6 +92,7 @@ class DamageTable:
     def __init__(self, craters: Sequence[_CraterRule], impacts: Sequence[_ImpactRule]) -> None:
         self.craters = list(craters)
         self.impacts = list(impacts)
+        self._cache: dict[tuple[Any, ...], Crater | None] = {}
 
     @classmethod
     def from_json(cls, data: Any, source: str = "damage table") -> DamageTable:
@@ -150,6 +151,15 @@ class DamageTable:
         return cls(user.craters + base.craters, user.impacts + base.impacts)
 
     def crater(self, munition: Sequence[int], warhead: int, quantity: int) -> Crater | None:
+        key = (tuple(munition), warhead, quantity)
+        if key in self._cache:
+            return self._cache[key]
+        c = self._crater(munition, warhead, quantity)
+        if len(self._cache) < 4096:
+            self._cache[key] = c
+        return c
+
+    def _crater(self, munition: Sequence[int], warhead: int, quantity: int) -> Crater | None:
         for r in self.craters:
             if r.warhead is not None and r.warhead != warhead:
                 continue

@@ -93,6 +93,7 @@ class EngineBase:
         self._out: deque[Outgoing] = deque()
         self._bundle: list[bytes] = []
         self._bundle_len = 0
+        self._header: Header | None = None
 
     @property
     def address(self) -> tuple[int, int]:
@@ -100,11 +101,19 @@ class EngineBase:
 
     # -- output ----------------------------------------------------------------------------------
     def header(self) -> Header:
-        return Header(
-            protocol_version=self.protocol_version,
-            exercise_id=self.exercise_id,
-            timestamp=dis_timestamp(self.wall()),
-        )
+        """The header of PDUs sent now; one per batch (each receive or send round) is enough,
+        as a timestamp's 1.7 us resolution is far finer than a batch."""
+        h = self._header
+        if h is None:
+            h = self._header = Header(
+                protocol_version=self.protocol_version,
+                exercise_id=self.exercise_id,
+                timestamp=dis_timestamp(self.wall()),
+            )
+        return h
+
+    def new_batch(self) -> None:
+        self._header = None
 
     def encode(self, pdu: Any) -> bytes:
         return encode_pdu(pdu, self.header())
@@ -130,6 +139,7 @@ class EngineBase:
             self._bundle_len = 0
 
     def _drain(self, now: float) -> list[Outgoing]:
+        self._header = None
         self._flush_bundle()
         out = list(self._out)
         self._out.clear()
@@ -148,6 +158,7 @@ class EngineBase:
     # -- input -----------------------------------------------------------------------------------
     def decode(self, data: bytes, now: float) -> list[tuple[Header, Any]]:
         """The PDUs of a datagram that belong to this exercise (the rest counted and dropped)."""
+        self._header = None
         self.stats.datagrams_in += 1
         self.stats.bytes_in += len(data)
         self.stats.traffic(now, len(data))

@@ -40,6 +40,8 @@ class Frame:
         sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
         # rows: east, north, up unit vectors in ECEF
         self.rot = np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
+        self._r = tuple(tuple(float(v) for v in row) for row in self.rot)
+        self._o = tuple(float(v) for v in self.origin)
 
     def to_ecef(self, enu: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Points ``(n, 3)`` or ``(3,)`` in local ENU metres to ECEF metres (tangent plane)."""
@@ -61,9 +63,20 @@ class Frame:
         return out
 
     def point_to_ecef(self, p: Vec3) -> Vec3:
-        x = self.to_ecef(p)
-        return (float(x[0]), float(x[1]), float(x[2]))
+        (e0, e1, e2), (n0, n1, n2), (u0, u1, u2) = self._r
+        o = self._o
+        return (
+            o[0] + p[0] * e0 + p[1] * n0 + p[2] * u0,
+            o[1] + p[0] * e1 + p[1] * n1 + p[2] * u1,
+            o[2] + p[0] * e2 + p[1] * n2 + p[2] * u2,
+        )
 
     def point_from_ecef(self, p: Vec3) -> Vec3:
-        x = self.from_ecef(p)
-        return (float(x[0]), float(x[1]), float(x[2]))
+        (e0, e1, e2), (n0, n1, n2), (u0, u1, u2) = self._r
+        o = self._o
+        d0, d1, d2 = p[0] - o[0], p[1] - o[1], p[2] - o[2]
+        return (
+            d0 * e0 + d1 * e1 + d2 * e2,
+            d0 * n0 + d1 * n1 + d2 * n2,
+            d0 * u0 + d1 * u1 + d2 * u2,
+        )

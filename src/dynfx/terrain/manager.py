@@ -41,13 +41,13 @@ from dynfx.terrain.engine import Addr, EngineBase, Outgoing
 from dynfx.terrain.entities import EntityTable
 from dynfx.terrain.frame import Frame
 from dynfx.terrain.matrix import (
+    _F32X9,
     MAX_OBJECT_ID,
     Applied,
     Bounds,
     HostKey,
     HostMatrix,
     Record,
-    rounded,
     tombstone,
 )
 from dynfx.terrain.recorder import Recorder
@@ -166,17 +166,16 @@ class TerrainManager(EngineBase):
         if self.recorder is not None:
             self.recorder.record_change(rec, self.next_object_id.get(rec.owner, 1))
         pdu = to_deletion(rec) if name == "deletion" else to_create_modify(rec)
-        data = self.encode(pdu)
-        if self.recorder is not None:
-            self.recorder.log(self.wall(), "out", "*", data)
-        self.send(data, name, bundle=self.config.bundle)
+        self.send(self.encode(pdu), name, bundle=self.config.bundle)
         self.event("changed", record=rec, pdu=name)
         self._keep_window(rec.owner)
         return rec
 
     def _keep_window(self, owner: HostKey) -> None:
         """Refresh records about to leave the 16-bit window (see the module docstring)."""
-        if self._refreshing:
+        hl = self.matrix.hosts[owner]
+        old = hl.oldest()
+        if self._refreshing or old is None or hl.head - old.seq < WINDOW:
             return
         self._refreshing = True
         try:
@@ -223,22 +222,21 @@ class TerrainManager(EngineBase):
         elif object_id not in hl.by_object and len(hl) >= self.matrix.max_records:
             self.stats.drops["object_ids_exhausted"] += 1
             return None
-        rec = rounded(
-            Record(
-                owner,
-                hl.head + 1,
-                object_id,
-                object_type,
-                object_material,
-                location,
-                orientation,
-                height,
-                length,
-                width,
-                appearance,
-                self.header().timestamp,
-            )  # fmt: skip
-        )
+        v = _F32X9.unpack(_F32X9.pack(*orientation, *height, *length, *width))
+        rec = Record(
+            owner,
+            hl.head + 1,
+            object_id,
+            object_type,
+            object_material,
+            (float(location[0]), float(location[1]), float(location[2])),
+            (v[0], v[1], v[2]),
+            (v[3], v[4]),
+            (v[5], v[6]),
+            (v[7], v[8]),
+            appearance,
+            self.header().timestamp,
+        )  # fmt: skip  (the f32 fields rounded as the wire rounds them)
         return self._commit_change(rec, "create_modify")
 
     def delete(self, owner: HostKey, object_id: int) -> Record | None:
@@ -403,8 +401,14 @@ class TerrainManager(EngineBase):
                 self.stats.drops["not_terrain_manager"] += 1
 
     def datagrams_to_send(self, now: float) -> list[Outgoing]:
+        self._flush_bundle()
         if self.recorder is not None:
-            self.recorder.commit()  # written before it is sent
+            # the changes and the datagrams announcing them, written before they are sent
+            t = self.wall()
+            for data, dest in self._out:
+                if dest is None:
+                    self.recorder.log(t, "out", "*", data)
+            self.recorder.commit()
         self._release_replies(now)
         return self._drain(now)
 

@@ -23,7 +23,7 @@ import json
 import struct
 from bisect import bisect_left, insort
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
@@ -104,15 +104,17 @@ def tombstone(owner: HostKey, seq: int, object_id: int, location: Vec3, time: in
     return Record(owner, seq, object_id, location=location, appearance=DELETED, time=time)
 
 
+_F32X9 = struct.Struct(">9f")
+
+
 def rounded(rec: Record) -> Record:
     """``rec`` with its 32-bit float fields rounded as the wire rounds them."""
-    return replace(
-        rec,
-        orientation=(f32(rec.orientation[0]), f32(rec.orientation[1]), f32(rec.orientation[2])),
-        height=(f32(rec.height[0]), f32(rec.height[1])),
-        length=(f32(rec.length[0]), f32(rec.length[1])),
-        width=(f32(rec.width[0]), f32(rec.width[1])),
-    )
+    v = _F32X9.unpack(_F32X9.pack(*rec.orientation, *rec.height, *rec.length, *rec.width))
+    return Record(
+        rec.owner, rec.seq, rec.object_id, rec.object_type, rec.object_material,
+        (float(rec.location[0]), float(rec.location[1]), float(rec.location[2])),
+        (v[0], v[1], v[2]), (v[3], v[4]), (v[5], v[6]), (v[7], v[8]), rec.appearance, rec.time,
+    )  # fmt: skip
 
 
 class Applied(Enum):

@@ -43,7 +43,7 @@ CREATE TABLE IF NOT EXISTS records(
   zmin REAL NOT NULL, zmax REAL NOT NULL, xmin REAL NOT NULL, xmax REAL NOT NULL,
   ymin REAL NOT NULL, ymax REAL NOT NULL,
   appearance INTEGER NOT NULL, time INTEGER NOT NULL,
-  PRIMARY KEY(site, host, object_id));
+  PRIMARY KEY(site, host, object_id)) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS pdu_log(
   id INTEGER PRIMARY KEY, t REAL NOT NULL, direction TEXT NOT NULL,
   peer TEXT NOT NULL, data BLOB NOT NULL);
@@ -89,6 +89,9 @@ class Recorder:
         self.log_pdus = log_pdus
         self._lock: IO[bytes] | None = None
         self._dirty = False
+        self._records: list[tuple[Any, ...]] = []
+        self._hosts: dict[HostKey, tuple[int, int, int, int]] = {}
+        self._log: list[tuple[float, str, str, bytes]] = []
         try:
             self._lock = open(self.path, "ab")  # noqa: SIM115 - held for the recorder's life
             fcntl.flock(self._lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -136,40 +139,48 @@ class Recorder:
         return _load_into(self.db, matrix)
 
     # -- writing (inside one transaction until commit) -------------------------------------------
-    def _begin(self) -> None:
-        if not self._dirty:
-            self.db.execute("BEGIN")
-            self._dirty = True
-
     def record_change(self, rec: Record, next_object_id: int) -> None:
-        self._begin()
-        self.db.execute(
-            "INSERT OR REPLACE INTO records VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
-            _row(rec),
-        )
-        self.db.execute(
-            "INSERT INTO hosts VALUES(?,?,?,?) ON CONFLICT(site,host) DO UPDATE SET "
-            "head=max(head, excluded.head), next_object_id=excluded.next_object_id",
-            (rec.owner[0], rec.owner[1], rec.seq, next_object_id),
-        )
+        """Queue a change for the next :meth:`commit` (one transaction per batch)."""
+        self._records.append(_row(rec))
+        self._hosts[rec.owner] = (rec.owner[0], rec.owner[1], rec.seq, next_object_id)
+        self._dirty = True
 
     def log(self, t: float, direction: str, peer: str, data: bytes) -> None:
-        if not self.log_pdus:
-            return
-        self._begin()
-        self.db.execute(
-            "INSERT INTO pdu_log(t, direction, peer, data) VALUES(?,?,?,?)",
-            (t, direction, peer, data),
-        )
+        if self.log_pdus:
+            self._log.append((t, direction, peer, data))
+            self._dirty = True
 
     @property
     def pending(self) -> bool:
         return self._dirty
 
     def commit(self) -> None:
-        if self._dirty:
-            self.db.execute("COMMIT")
-            self._dirty = False
+        """Write everything queued in one transaction; returns once it is in the database."""
+        if not self._dirty:
+            return
+        db = self.db
+        db.execute("BEGIN")
+        try:
+            db.executemany(
+                "INSERT OR REPLACE INTO records VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                self._records,
+            )
+            db.executemany(
+                "INSERT INTO hosts VALUES(?,?,?,?) ON CONFLICT(site,host) DO UPDATE SET "
+                "head=max(head, excluded.head), next_object_id=excluded.next_object_id",
+                list(self._hosts.values()),
+            )
+            db.executemany(
+                "INSERT INTO pdu_log(t, direction, peer, data) VALUES(?,?,?,?)", self._log
+            )
+            db.execute("COMMIT")
+        except BaseException:
+            db.execute("ROLLBACK")
+            raise
+        self._records.clear()
+        self._hosts.clear()
+        self._log.clear()
+        self._dirty = False
 
     def close(self) -> None:
         try:

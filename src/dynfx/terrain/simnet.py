@@ -35,6 +35,7 @@ class SimNet:
         self._n = 0
         self.delivered = 0
         self.wire_bytes = 0
+        self.wire_datagrams = 0
         self.tap: Callable[[float, Addr, Addr, bytes], None] | None = None
         self.down: set[Addr] = set()  # nodes that neither send nor receive (crashed, partitioned)
 
@@ -60,6 +61,7 @@ class SimNet:
                 continue
             for data, dest in eng.datagrams_to_send(self.now):
                 self.wire_bytes += len(data)
+                self.wire_datagrams += 1
                 if dest is None:
                     for other in self.nodes:
                         if other != addr:

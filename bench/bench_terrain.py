@@ -44,7 +44,14 @@ def wire_bytes(payload: int) -> int:
     return frame + 8 + 12
 
 
-def ethernet(rate: int, bundle: bool, seconds: float = 60.0) -> dict[str, Any]:
+def ethernet(rate: int, seconds: float = 60.0) -> dict[str, Any]:
+    alone = _ethernet(rate, seconds, third=False)
+    both = _ethernet(rate, seconds, third=True)
+    both["percent_without_third_host"] = alone["percent_of_10mbit"]
+    return both
+
+
+def _ethernet(rate: int, seconds: float, third: bool, bundle: bool = False) -> dict[str, Any]:
     net = SimNet()
     on_wire = {"bytes": 0, "datagrams": 0}
     tms = []
@@ -52,7 +59,8 @@ def ethernet(rate: int, bundle: bool, seconds: float = 60.0) -> dict[str, Any]:
         tm = TerrainManager(ManagerConfig(1, host, bundle=bundle), wall=lambda: net.now)
         tms.append(net.add((f"10.0.0.{host}", 3000), tm))
     p = Player(PlayerConfig(1, 3, (1, 1), reconcile_interval=10.0), wall=lambda: net.now)
-    net.add(("10.0.0.3", 3000), p)
+    if third:
+        net.add(("10.0.0.3", 3000), p)
     original = net._collect
 
     def collect() -> None:
@@ -283,7 +291,7 @@ def main() -> int:
     doc = {
         "bench": "terrain",
         "full": full,
-        "ethernet": [ethernet(r, False, 60.0 if full else 20.0) for r in (30, 60)],
+        "ethernet": [ethernet(r, 60.0 if full else 20.0) for r in (30, 60)],
         "throughput": throughput(200_000 if full else 30_000),
         "late_joiner": late_joiner(65_535 if full else 16_384),
     }

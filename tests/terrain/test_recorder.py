@@ -55,6 +55,15 @@ def test_restart_resumes_the_same_matrix_sequence_numbers_and_object_ids(tmp_pat
     assert read_matrix(db).to_json() == again.matrix.to_json()  # ... now
 
 
+def test_dump_reads_while_the_terrain_manager_holds_the_database(tmp_path: Path) -> None:
+    db = tmp_path / "t.db"
+    tm = _tm(db)
+    tm.create_modify((1, 10), location=(1.0, 2.0, 0.0))
+    tm.datagrams_to_send(0.0)
+    assert read_matrix(db).to_json() == tm.matrix.to_json()
+    tm.recorder.close()  # type: ignore[union-attr]
+
+
 def test_a_second_terrain_manager_on_the_same_database_is_a_user_error(tmp_path: Path) -> None:
     db = tmp_path / "t.db"
     first = Recorder(db)

@@ -116,6 +116,7 @@ class ExerciseHost:
         self.pump_ = Pump(self.engine, self.transport, clock=clock, on_datagram=self._observe)
         self.joined_at: float | None = None
         self.reconciled_at: list[float] = []
+        self.catch_up: dict[str, float] = {}
 
     # ----- the loop -------------------------------------------------------------------------
     def pump(self, timeout: float = 0.0) -> None:
@@ -126,6 +127,16 @@ class ExerciseHost:
         now = self.clock()
         while (ev := self.engine.next_event()) is not None:
             if ev.kind == "reconciled":
+                if not self.reconciled_at:  # the catch-up: what it took to get the terrain
+                    out = self.engine.stats.pdus_out
+                    self.catch_up = {
+                        "seconds": now - (self.joined_at or now),
+                        "request_id_sent": out.get("request_id", 0),
+                        "request_object_sent": out.get("request_object", 0),
+                        "reply_object_pdus_received": self.engine.stats.pdus_in.get(
+                            "reply_object", 0
+                        ),
+                    }
                 self.reconciled_at.append(now)
         self.blasts.advance(now)
 
@@ -156,6 +167,7 @@ class ExerciseHost:
             "late": self.role == "player" and self.index == self.plan.late_player,
             "joined_at": self.joined_at,
             "reconciled_at": self.reconciled_at,
+            "catch_up": self.catch_up,
             "holes": sum(len(h) for h in self.engine.holes().values()),
             "objects": sum(1 for _ in m.visible()),
             "records": sum(1 for _ in m.records()),

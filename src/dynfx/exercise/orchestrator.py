@@ -260,18 +260,17 @@ class Exercise:
         late = next((h for h in hosts if h.get("late")), None)
         late_info: dict[str, Any] = {}
         if late is not None:
+            # players' clocks are the system's monotonic clock; the report counts from the start
             joined = late.get("joined_at")
-            rec = [t for t in late.get("reconciled_at", []) if joined is not None and t >= joined]
+            catch = late.get("catch_up") or {}
             late_info = {
                 "host": late["name"],
-                "joined_at_s": joined,
-                "first_reconciled_at_s": rec[0] if rec else None,
-                "reconciliation_time_s": (rec[0] - joined) if rec and joined is not None else None,
-                "reconciliation_rounds": len(rec),
-                "request_id_sent": late.get("stats", {}).get("pdus_out", {}).get("request_id", 0),
-                "request_object_sent": late.get("stats", {})
-                .get("pdus_out", {})
-                .get("request_object", 0),
+                "joined_at_s": None if joined is None else round(joined - self.t0, 3),
+                "reconciliation_time_s": catch.get("seconds"),
+                "request_id_sent_to_catch_up": catch.get("request_id_sent"),
+                "request_object_sent_to_catch_up": catch.get("request_object_sent"),
+                "reply_object_pdus_to_catch_up": catch.get("reply_object_pdus_received"),
+                "reconciliations_during_run": len(late.get("reconciled_at", [])),
                 "converged": bool(tm_digest) and late.get("terrain_digest") == tm_digest,
             }
         doc: dict[str, Any] = {

@@ -52,7 +52,12 @@ PROBE = textwrap.dedent(
 
 
 def run_modeler(
-    tmp_path: Path, keys: str, frames: int | None = None, *extra: str, name: str = "shot"
+    tmp_path: Path,
+    keys: str,
+    frames: int | None = None,
+    *extra: str,
+    name: str = "shot",
+    size: str = "320x180",
 ):
     cloud, shot, out = tmp_path / "cloud.json", tmp_path / f"{name}.png", tmp_path / f"{name}.json"
     frames = frames or len(keys.split()) + 2
@@ -61,7 +66,7 @@ def run_modeler(
         str(cloud),
         "--offscreen",
         "--size",
-        "320x180",
+        size,
         "--frames",
         str(frames),
         "--keys",
@@ -238,3 +243,24 @@ def test_mouse_panel_buttons_drive_the_same_controls(tmp_path):
         3,
     )
     assert state["alpha"] == pytest.approx(0.7)
+
+
+def test_the_sun_lights_the_side_of_the_puff_it_shines_on(tmp_path):
+    # one opaque puff straight ahead; the sun in quadrant III (south-west: behind the eye, to its
+    # left) lights its left side, in quadrant IV (south-east) its right side
+    keys = "t + t + t + t +"
+    eye = ("--eye", "0,-40,310,0,0")
+    _, s3, p3 = run_modeler(tmp_path, keys, None, *eye, name="q3", size="640x360")
+    _, s4, p4 = run_modeler(tmp_path, keys + " l p +", None, *eye, name="q4", size="640x360")
+    assert "quadrant III" in s3["hud"][2] and "quadrant IV" in s4["hud"][2]
+
+    def sides(px):
+        lum = px[190:260].mean(axis=2)
+        return lum[:, 220:300].mean(), lum[:, 340:420].mean()
+
+    left3, right3 = sides(p3)
+    left4, right4 = sides(p4)
+    assert left3 > right3 + 0.01
+    assert right4 > left4 + 0.01
+    # the same texture in both: only the light moved from the left side to the right
+    assert left3 - left4 > 0.01 and right4 - right3 > 0.01

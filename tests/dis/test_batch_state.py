@@ -147,6 +147,7 @@ def test_split_pdus_across_chunk_boundaries() -> None:
         blob = bytes(i % 251 for i in range(96 * n))
         parts = split_pdus(blob, 96)
         assert len(parts) == n and b"".join(parts) == blob and all(len(p) == 96 for p in parts)
+        assert split_pdus(np.frombuffer(blob, dtype=np.uint8), 96) == parts  # any contiguous buffer
 
 
 def test_empty_input() -> None:

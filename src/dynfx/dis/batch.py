@@ -136,11 +136,12 @@ def encode_reply_objects(
     timestamp: int = 0,
 ) -> list[bytes]:
     """Whole Reply Object PDUs (paged to max_bytes) carrying the records of arrays."""
+    from dynfx.dis.batch_state import split_pdus
     from dynfx.dis.paging import records_per_pdu
 
     per = records_per_pdu(max_bytes)
-    body = encode_records(arrays)
     n = len(arrays)
+    whole = n - n % per
 
     def head(k: int) -> bytes:
         return _HEAD.pack(
@@ -148,10 +149,17 @@ def encode_reply_objects(
             LIST_HEAD_SIZE + RECORD_SIZE * k, 0, 0, 0, k,
         )  # fmt: skip
 
-    full = head(per)
-    out = [
-        full + body[i * RECORD_SIZE : (i + per) * RECORD_SIZE] for i in range(0, n - n % per, per)
-    ]
+    out: list[bytes] = []
+    if whole:
+        # full pages are one fixed layout: write them all at once, then cut them apart
+        page = np.dtype([("head", "V16"), ("records", WIRE_RECORD, (per,))])
+        pages = np.empty(whole // per, dtype=page)
+        pages["head"] = np.frombuffer(head(per), dtype="V16")[0]
+        pages["records"] = arrays.records[:whole].reshape(-1, per)
+        pages["records"]["_pad0"] = 0
+        pages["records"]["_pad1"] = 0
+        out = split_pdus(pages.view(np.uint8), page.itemsize)  # no intermediate bytes copy
     if n % per or not n:
-        out.append(head(n % per) + body[(n - n % per) * RECORD_SIZE :])
+        rest = RecordArrays(arrays.records[whole:])
+        out.append(head(n % per) + encode_records(rest))
     return out

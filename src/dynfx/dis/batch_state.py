@@ -257,7 +257,7 @@ def encode_batch(batch: Batch) -> list[bytes]:
             f"encode_batch: {kind.name} rows with variable parameters need the object encoder"
         )
     wire = batch.records.astype(kind.dtype)
-    return split_pdus(wire.tobytes(), kind.size)
+    return split_pdus(wire.view(np.uint8), kind.size)  # no intermediate bytes copy
 
 
 _CHUNK = 512
@@ -268,15 +268,17 @@ def _splitter(size: int, count: int) -> struct.Struct:
     return struct.Struct(f"{size}s" * count)
 
 
-def split_pdus(blob: bytes, size: int) -> list[bytes]:
-    """Cut back-to-back fixed-size PDUs apart (struct does it in C, a chunk at a time)."""
-    n = len(blob) // size
+def split_pdus(blob: bytes | NDArray[np.uint8], size: int) -> list[bytes]:
+    """Cut back-to-back fixed-size PDUs apart (struct does it in C, a chunk at a time); ``blob``
+    may be any contiguous buffer."""
+    buf = memoryview(blob).cast("B")  # type: ignore[arg-type]  # ndarray exports the buffer protocol
+    n = len(buf) // size
     out: list[bytes] = []
     step = _CHUNK * size
     whole = n - n % _CHUNK
     chunk = _splitter(size, _CHUNK)
     for i in range(0, whole * size, step):
-        out += chunk.unpack_from(blob, i)
+        out += chunk.unpack_from(buf, i)
     if n % _CHUNK:
-        out += _splitter(size, n % _CHUNK).unpack_from(blob, whole * size)
+        out += _splitter(size, n % _CHUNK).unpack_from(buf, whole * size)
     return out

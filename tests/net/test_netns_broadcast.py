@@ -79,8 +79,9 @@ def lan() -> Iterator[tuple[str, list[str]]]:
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
 
 
-def test_broadcast_between_four_namespaces_terrain_manager_and_three_players(
-    lan: tuple[str, list[str]], tmp_path: Path
+@pytest.mark.parametrize("transport", ["broadcast", "multicast"])
+def test_four_namespaces_terrain_manager_and_three_players(
+    lan: tuple[str, list[str]], tmp_path: Path, transport: str
 ) -> None:
     net, names = lan
     procs: list[subprocess.Popen[bytes]] = []
@@ -96,7 +97,9 @@ def test_broadcast_between_four_namespaces_terrain_manager_and_three_players(
 
     common = [
         "--transport",
-        "broadcast",
+        transport,
+        "--group",
+        "239.255.30.7",
         "--broadcast",
         f"{net}.255",
         "--port",

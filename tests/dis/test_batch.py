@@ -103,3 +103,16 @@ def test_batch_encode_round_trip_and_paging() -> None:
     assert [len(p) for p in pdus] == [16 + 80 * 18, 16 + 80 * 18, 16 + 80 * 4]
     assert pdus == [encode_pdu(p) for p in page_reply_object(recs)]
     assert len(decode_reply_objects([]).location) == 0
+
+
+def test_equal_pages_fast_path_agrees_with_the_general_path() -> None:
+    recs = records(18 * 5)
+    grams = [encode_pdu(p) for p in page_reply_object(recs)]  # five full pages back to back
+    fast = decode_reply_objects(grams)
+    general = decode_reply_objects(
+        [*grams, encode_pdu(EntityState((1, 1, 1)))]
+    )  # breaks the stride
+    assert len(fast) == len(general) == 90
+    assert fast.records.tobytes() == general.records.tobytes()
+    assert fast.location[:, 0].tolist() == [r.location[0] for r in recs]
+    assert fast.number.tolist() == list(range(90))

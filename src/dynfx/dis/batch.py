@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
 from dynfx.dis.bundle import DecodeError, decode_datagram
@@ -83,10 +84,12 @@ def to_arrays(wire: NDArray[np.void], errors: list[DecodeError] | None = None) -
     return RecordArrays(wire.astype(NATIVE_RECORD), errors or [])
 
 
-def reply_object_bodies(datagrams: Sequence[bytes]) -> tuple[bytes, list[DecodeError]]:
-    """The record bytes of every valid Reply Object PDU in the datagrams (bundles split on the
-    length field, vectorised across datagrams), and a DecodeError for each PDU skipped (worded as
-    :func:`dynfx.dis.decode_datagram` words it). Other PDU types are passed over."""
+def _locate(
+    datagrams: Sequence[bytes],
+) -> tuple[bytes, NDArray[np.int64], NDArray[np.int64], list[DecodeError]]:
+    """(joined datagrams, start of each valid Reply Object's records, their record counts, errors)
+    with bundles split on the length field, vectorised across datagrams; a DecodeError (worded as
+    :func:`dynfx.dis.decode_datagram` words it) for each PDU skipped. Other types are passed over."""
     from dynfx.dis.batch_state import index_datagrams
 
     idx = index_datagrams(datagrams)
@@ -106,17 +109,36 @@ def reply_object_bodies(datagrams: Sequence[bytes]) -> tuple[bytes, list[DecodeE
         err = decode_datagram(datagrams[d][o : o + int(length[i])])[0]
         if isinstance(err, DecodeError):
             errors.append(dataclasses.replace(err, offset=o))
-    joined = idx.joined
-    spans = zip(
-        (start[ok] + LIST_HEAD_SIZE).tolist(), (start[ok] + length[ok]).tolist(), strict=True
-    )
+    return idx.joined, start[ok] + LIST_HEAD_SIZE, body[ok] // RECORD_SIZE, errors
+
+
+def reply_object_bodies(datagrams: Sequence[bytes]) -> tuple[bytes, list[DecodeError]]:
+    """The record bytes of every valid Reply Object PDU in the datagrams, back to back, and a
+    DecodeError for each PDU skipped."""
+    joined, first, counts, errors = _locate(datagrams)
+    spans = zip(first.tolist(), (first + counts * RECORD_SIZE).tolist(), strict=True)
     return b"".join([joined[x:y] for x, y in spans]), errors
 
 
 def decode_reply_objects(datagrams: Sequence[bytes]) -> RecordArrays:
     """Every record of every Reply Object PDU in the datagrams, as native arrays."""
-    buf, errors = reply_object_bodies(datagrams)
-    return to_arrays(wire_records(buf), errors)
+    joined, first, counts, errors = _locate(datagrams)
+    total = int(counts.sum())
+    if not total:
+        return RecordArrays(np.zeros(0, dtype=NATIVE_RECORD), errors)
+    c, k = int(counts[0]), len(counts)
+    stride = LIST_HEAD_SIZE + RECORD_SIZE * c
+    if (counts == c).all() and (first == first[0] + stride * np.arange(k)).all():
+        # equal pages back to back (the usual catch-up burst): a view, no gather
+        page = np.dtype([("head", "V16"), ("records", WIRE_RECORD, (c,))])
+        pages = np.frombuffer(joined, dtype=page, count=k, offset=int(first[0]) - LIST_HEAD_SIZE)
+        return RecordArrays(pages["records"].astype(NATIVE_RECORD).reshape(-1), errors)
+    # otherwise the offset of every record: each PDU's first record, then 80-byte steps
+    pdu_of = np.repeat(np.arange(len(counts)), counts)
+    step = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+    offsets = first[pdu_of] + RECORD_SIZE * step
+    rows = sliding_window_view(np.frombuffer(joined, dtype=np.uint8), RECORD_SIZE)[offsets]
+    return RecordArrays(rows.reshape(-1).view(WIRE_RECORD).astype(NATIVE_RECORD), errors)
 
 
 def encode_records(arrays: RecordArrays) -> bytes:

@@ -109,10 +109,10 @@ def test_equal_pages_fast_path_agrees_with_the_general_path() -> None:
     recs = records(18 * 5)
     grams = [encode_pdu(p) for p in page_reply_object(recs)]  # five full pages back to back
     fast = decode_reply_objects(grams)
-    general = decode_reply_objects(
-        [*grams, encode_pdu(EntityState((1, 1, 1)))]
-    )  # breaks the stride
-    assert len(fast) == len(general) == 90
-    assert fast.records.tobytes() == general.records.tobytes()
+    es = encode_pdu(EntityState((1, 1, 1)))
+    shifted = decode_reply_objects([es, *grams])  # still equal pages at one stride: a view
+    general = decode_reply_objects([*grams[:2], es, *grams[2:]])  # the stride is broken
+    assert len(fast) == len(general) == len(shifted) == 90
+    assert fast.records.tobytes() == general.records.tobytes() == shifted.records.tobytes()
     assert fast.location[:, 0].tolist() == [r.location[0] for r in recs]
     assert fast.number.tolist() == list(range(90))

@@ -263,3 +263,42 @@ def test_detonation_results_decide_craters_and_impacts() -> None:
     assert crater.owner == (1, 10) and crater.height[0] < 0
     out = [it for d, _ in tm.datagrams_to_send(0.0) for it in decode_datagram(d)]
     assert sum(type(it.pdu) is CreateModify for it in out) == 4  # test building + 2 craters + hit
+
+
+def test_missiles_fly_one_at_a_time_fire_es_detonation_and_others_see_them() -> None:
+    net = SimNet()
+    tm = make(net)
+    shots: list[int] = []
+
+    def aim(
+        rng: random.Random, launcher: tuple[float, float, float], shot: int
+    ) -> tuple[object, object]:
+        shots.append(shot)
+        return ((4000.0, 6000.0, 1.0), (1, 99, 7)) if shot == 0 else (None, None)
+
+    shooter = player(net, 10, auto_fire=True, max_missiles=2, aim=aim)
+    watcher = player(net, 11)
+    seen: list[object] = []
+
+    def tap(now: float, src: tuple[str, int], dst: tuple[str, int], data: bytes) -> None:
+        if dst[0] == "127.0.0.11":
+            seen.extend(getattr(it, "pdu", None) for it in decode_datagram(data))
+
+    net.tap = tap
+    net.run(1.5)
+    assert shooter.flight is not None and shooter.fire(net.now) is None  # one at a time
+    in_flight = [
+        eid for eid, _, kind in watcher.entities.positions(net.now, watcher.frame) if kind == 2
+    ]
+    assert in_flight == [(1, 10, 2)]  # the watcher dead-reckons the missile between PDUs
+    net.run(120)
+    dets = [p for p in seen if type(p) is Detonation]
+    assert shots == [0, 1] and len(dets) == 2
+    first = dets[0]
+    assert first.target_entity_id == (1, 99, 7) and first.detonation_result == 1  # entity impact
+    landed = tm.frame.point_from_ecef(first.location)
+    assert abs(landed[0] - 4000.0) < 1e-6 and abs(landed[1] - 6000.0) < 1e-6
+    assert dets[1].detonation_result == 3 and tm.craters == 1  # only the ground impact craters
+    assert [
+        eid for eid, _, kind in watcher.entities.positions(net.now, watcher.frame) if kind == 2
+    ] == []

@@ -20,6 +20,7 @@ Rules beyond the thesis (docs/terrain.md):
 
 from __future__ import annotations
 
+import math
 import random
 from collections import OrderedDict, deque
 from collections.abc import Callable, Iterable
@@ -267,6 +268,9 @@ class TerrainManager(EngineBase):
     def _detonation(self, pdu: Detonation) -> None:
         owner = (pdu.firing_entity_id[0], pdu.firing_entity_id[1])
         p = self.frame.point_from_ecef(pdu.location)
+        if not all(math.isfinite(v) for v in p):
+            self.stats.drops["bad_location"] += 1
+            return
         bd = pdu.burst_descriptor
         self.entities.remove(tuple(pdu.munition_id))  # type: ignore[arg-type]
         if pdu.detonation_result in CRATER_RESULTS:

@@ -135,3 +135,15 @@ def test_changing_the_count_puts_puffs_back_in_a_row():
     assert d.distribution is Distribution.ROW
     centres, _ = d.puffs()
     assert np.all(centres[:, 1:] == 0) and len(np.unique(centres[:, 0])) == 30
+
+
+def test_puff_shades_darken_towards_the_base():
+    d = CloudDesign(puff_count=100).with_distribution(Distribution.NORMAL, 1)
+    shades = d.puff_shades()
+    z = d.puffs()[0][:, 2]
+    assert shades.min() == pytest.approx(d.material.bottom_shade)
+    assert shades.max() == pytest.approx(1.0)
+    assert shades[np.argmin(z)] == shades.min() and shades[np.argmax(z)] == 1.0
+    order = np.argsort(z)
+    assert np.all(np.diff(shades[order]) >= -1e-12)  # never brighter lower down
+    assert np.all(CloudDesign(puff_count=30).puff_shades() == 1.0)  # a flat row: all alike

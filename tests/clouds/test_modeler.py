@@ -128,7 +128,7 @@ def test_pending_sequence_shown_and_wrong_key_restarts():
     m.press("r")
     assert m.pending == ("l", "r")
     assert "keys: l r _" in m.status_lines()[-1]
-    fb = m.press("k")
+    fb = m.press("j")
     assert fb.refused and m.pending == ()
     m.press("r")
     m.press("c")  # not a continuation of "r", but starts "c ..."
@@ -190,3 +190,11 @@ def test_modifier_presses_never_break_a_sequence():
     assert m.design.material.ambient[0] == pytest.approx(before + 0.1)
     m.press_all("l lcontrol p +")
     assert m.design.light.quadrant == 4
+
+
+def test_bottom_shade_keys():
+    m = _m()
+    b = m.design.material.bottom_shade
+    m.press_all("k - k -")
+    assert m.design.material.bottom_shade == pytest.approx(b - 0.2)
+    assert f"bottom shade {b - 0.2:.1f}" in m.status_lines()[1]

@@ -130,3 +130,12 @@ def test_texture_blend_and_texture_alone():
         [[0, 0, 1]], [[0, 0, 1]], Material(texture_only=True), Light(), (0.3, 0.3, 0.3, 0.7)
     )
     assert alone[0].tolist() == pytest.approx([0.3, 0.3, 0.3, 0.7])
+
+
+def test_height_shade_scales_the_lit_colour_only():
+    mat, light = Material(alpha=0.5), Light()
+    black = (0.0, 0.0, 0.0, 1.0)
+    full = shade([[0, 0, 1]], [[0, 0, 1]], mat, light, black)
+    half = shade([[0, 0, 1]], [[0, 0, 1]], mat, light, black, height_shade=0.5)
+    assert half[0, :3] == pytest.approx(full[0, :3] * 0.5)
+    assert half[0, 3] == full[0, 3]

@@ -37,7 +37,7 @@ SCRIPT = textwrap.dedent(
         base.graphicsEngine.renderFrame()
         img = PNMImage()
         base.win.getScreenshot(img)
-        return [list(img.getXel(x, y)) for (x, y) in ((80, 60), (5, 5), (40, 60))]
+        return [list(img.getXel(x, y)) for (x, y) in ((80, 60), (5, 5), (52, 60), (108, 60))]
 
     white = Material(ambient=(1, 1, 1), diffuse=(1, 1, 1), alpha=1.0)
     for form in ("sprite", "classic"):
@@ -54,7 +54,9 @@ SCRIPT = textwrap.dedent(
         f.remove()
 
     f = PuffField(base.render, 4, form="sprite")
-    f.update(np.array([[0, 60, 0]], np.float32), [10], white, Light())
+    f.update(np.array([[-12, 60, 0], [12, 60, 0]], np.float32), [8, 8], white, Light(), shades=[1.0, 0.3])
+    out["shaded"] = shot()
+    f.update(np.array([[0, 60, 0]], np.float32), [10], white, Light(), shades=[1.0])
     atm = Atmosphere(stratus=StratusLayer(shown=True, bottom=-100, top=100, bottom_color=(1, 0, 0), top_color=(1, 0, 0)))
     out["visibility"] = apply_atmosphere(base, atm, 0.0)
     out["fogged"] = shot()
@@ -97,7 +99,7 @@ def test_triangle_count_per_form(probe, form, tris):
 
 @pytest.mark.parametrize("form", ["sprite", "classic"])
 def test_both_forms_draw_lit_white_puffs_where_they_are(probe, form):
-    centre, corner, left = probe[form]["px"]
+    centre, corner, _, _ = probe[form]["px"]
     assert (
         min(centre) > 0.5 and centre[2] - centre[0] < 0.5
     )  # white-ish puff over the blue background
@@ -122,3 +124,9 @@ def test_node_per_puff_baseline_draws_one_node_per_puff(probe):
 def test_a_puff_the_eye_is_inside_is_not_drawn(probe, form):
     # the puff 1 m away has radius 5: the eye is inside it; the one 50 m away is drawn
     assert probe[form]["inside"] == {"count": 1, "given": 2, "order": [1]}
+
+
+def test_per_puff_shade_darkens_only_that_puff(probe):
+    _, corner, left, right = probe["shaded"]
+    assert corner == [0.0, 0.0, 1.0]
+    assert sum(left) > sum(right) + 0.3  # the puff with shade 0.3 is the darker one

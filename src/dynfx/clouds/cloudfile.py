@@ -5,7 +5,8 @@ A JSON document (human-readable, hand-editable)::
     {"format": "dynfx-cloud", "version": 1,
      "puffs": {"count": 100, "scale": 10.0, "form": "sprite"},
      "distribution": {"kind": "uniform", "rows": 4, "depth": 3},
-     "material": {"ambient": [0.8, 0.8, 0.8], "diffuse": [1, 1, 1], "alpha": 0.6, "texture_only": false},
+     "material": {"ambient": [0.7, 0.7, 0.7], "diffuse": [0.8, 0.8, 0.8], "alpha": 0.6,
+                  "texture_only": false, "bottom_shade": 0.7},
      "light": {"sun_ambient": [...], "sun_color": [...], "quadrant": 3, "model_ambient": [...],
                "two_sided": true},
      "atmosphere": {"fog_visibility": 4000, ..., "stratus": {"shown": false, "bottom": 700, ...}}}
@@ -80,6 +81,17 @@ class CloudDesign:
             mid[2] = 0.0
         centres = centres - mid
         return centres, np.full(self.puff_count, float(self.scale))
+
+    def puff_shades(self) -> npt.NDArray[np.float64]:
+        """Per-puff brightness (n,): ``material.bottom_shade`` for the lowest puffs, 1 for the
+        highest, linear between (Wang's top-to-bottom shading); pass it to ``PuffField.update``."""
+        z = self.grid()[:, 2]
+        span = float(z.max() - z.min())
+        if span <= 0:
+            return np.ones(self.puff_count)
+        b = self.material.bottom_shade
+        out: npt.NDArray[np.float64] = b + (1.0 - b) * (z - z.min()) / span
+        return out
 
     def with_count(self, n: int) -> CloudDesign:
         """``n`` puffs in a horizontal row (the modeler's behaviour when the count changes)."""
@@ -277,6 +289,7 @@ def from_dict(doc: Any, path: str = "<cloud>") -> CloudDesign:
         diffuse=m.rgb("diffuse", md["diffuse"]),
         alpha=m.number("alpha", md["alpha"], 0.0, 1.0),
         texture_only=m.boolean("texture_only", md["texture_only"]),
+        bottom_shade=m.number("bottom_shade", md["bottom_shade"], 0.0, 1.0),
     )
     m.done()
 

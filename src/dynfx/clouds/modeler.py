@@ -136,6 +136,7 @@ def _build_sequences() -> dict[tuple[str, ...], tuple[str, Action]]:
     for s, delta in SIGNS.items():
         sign = 1 if delta > 0 else -1
         seq[("t", s)] = (f"opacity {s}0.1", _material("alpha", 0, delta))
+        seq[("k", s)] = (f"bottom shade {s}0.1", _material("bottom_shade", 0, delta))
         seq[("l", "p", s)] = (
             f"sun quadrant {s}1",
             _quadrant(sign),
@@ -305,7 +306,7 @@ class Modeler:
         lines = [
             f"puffs {d.puff_count}   scale {d.scale:g} m   {dist}, depth {d.depth}   form {d.form}",
             f"material  ambient {rgb(m.ambient)}   diffuse {rgb(m.diffuse)}   opacity {m.alpha:.1f}"
-            f"   texture alone {'on' if m.texture_only else 'off'}",
+            f"   bottom shade {m.bottom_shade:.1f}   texture alone {'on' if m.texture_only else 'off'}",
             f"sun  ambient {rgb(lt.sun_ambient)}   colour {rgb(lt.sun_color)}   quadrant {QUADRANT_NAMES[lt.quadrant]}",
             f"light model  ambient {rgb(lt.model_ambient)}   two-sided {'on' if lt.two_sided else 'off'}",
             f"stratus {'shown' if s.shown else 'hidden'}  bottom {s.bottom:g} m  top {s.top:g} m"

@@ -135,11 +135,16 @@ class Material:
     diffuse: RGB = (0.8, 0.8, 0.8)
     alpha: float = 0.6
     texture_only: bool = False  # the `o` key: the texture alone, no material or light
+    # Wang's per-cloud shading: the lit colour of the cloud's lowest puffs is multiplied by this,
+    # its highest by 1, the puffs between by a linear blend (flat, darker bases like cumulus)
+    bottom_shade: float = 0.7
 
     def stepped(self, what: str, channel: int, delta: float) -> Material:
-        """``what`` is ``ambient``, ``diffuse`` or ``alpha``; ``channel`` 0..2 for R, G, B."""
-        if what == "alpha":
-            return replace(self, alpha=step_component(self.alpha, delta))
+        """``what`` is ``ambient``, ``diffuse``, ``alpha`` or ``bottom_shade``; ``channel`` 0..2 for
+        R, G, B."""
+        if what in ("alpha", "bottom_shade"):
+            kw1: dict[str, Any] = {what: step_component(getattr(self, what), delta)}
+            return replace(self, **kw1)
         rgb = list(getattr(self, what))
         rgb[channel] = step_component(rgb[channel], delta)
         kw: dict[str, Any] = {what: (rgb[0], rgb[1], rgb[2])}
@@ -194,6 +199,7 @@ def shade(
     material: Material,
     light: Light,
     texel: npt.ArrayLike = (1.0, 1.0, 1.0, 1.0),
+    height_shade: float = 1.0,
 ) -> npt.NDArray[np.float64]:
     """The colour (n, 4) of puff surfaces, exactly as the renderers' shaders compute it.
 
@@ -214,6 +220,7 @@ def shade(
     ndotl = np.clip(n @ sun_direction(light.quadrant).astype(np.float64), 0.0, None)[:, None]
     amb = (np.array(light.model_ambient) + np.array(light.sun_ambient)) * np.array(material.ambient)
     lit = np.clip(amb + ndotl * np.array(light.sun_color) * np.array(material.diffuse), 0.0, 1.0)
+    lit = lit * height_shade  # the puff's place in its cloud (CloudDesign.puff_shades)
     rgb = lit * (1.0 - tex[:3]) + tex[:3]
     alpha = np.full((n.shape[0], 1), material.alpha * tex[3])
     return np.concatenate([rgb, alpha], axis=1)

@@ -50,7 +50,7 @@ PANEL: list[tuple[str, list[tuple[str, str]]]] = [
             ("B+", "b d +"),
         ],
     ),
-    ("opacity", [("-", "t -"), ("+", "t +"), ("texture", "o")]),
+    ("opacity", [("-", "t -"), ("+", "t +"), ("texture", "o"), ("base-", "k -"), ("base+", "k +")]),
     (
         "sun ambient",
         [
@@ -142,6 +142,7 @@ class CloudModelerTool(Tool):
         self.stratus: StratusNode | None = None
         self._centres: npt.NDArray[np.float64] = np.zeros((0, 3))
         self._sizes: npt.NDArray[np.float64] = np.zeros(0)
+        self._shades: npt.NDArray[np.float64] = np.zeros(0)
         self._shown: CloudDesign | None = None
         self.visibility = 0.0
         self.panel: Any = None
@@ -189,6 +190,7 @@ class CloudModelerTool(Tool):
         centres, sizes = d.puffs()
         self._centres = centres + np.array([0.0, 0.0, cloud_altitude(d)])
         self._sizes = sizes
+        self._shades = d.puff_shades()
         shape_changed = self._shown is None or (
             (
                 self._shown.puff_count,
@@ -302,7 +304,14 @@ class CloudModelerTool(Tool):
         if d is not self._shown:
             self._rebuild()
         self.eye.apply(self.app.camera)
-        self.puffs.update(self._centres, self._sizes, d.material, d.light, eye=self.eye.state.pos)
+        self.puffs.update(
+            self._centres,
+            self._sizes,
+            d.material,
+            d.light,
+            eye=self.eye.state.pos,
+            shades=self._shades,
+        )
         self.visibility = apply_atmosphere(self.app, d.atmosphere, self.eye.state.pos[2])
 
     def hud_lines(self) -> list[str]:

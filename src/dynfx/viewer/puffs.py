@@ -52,6 +52,7 @@ uniform mat4 p3d_ModelViewMatrix;
 uniform mat4 p3d_ProjectionMatrix;
 uniform mat4 p3d_ModelViewMatrixInverse;
 uniform samplerBuffer puff_data;
+uniform samplerBuffer puff_shade;
 uniform int sprite;
 uniform vec3 puff_ambient;
 uniform vec3 puff_diffuse;
@@ -100,6 +101,10 @@ void main() {
         lit_front = light(p3d_Normal);
         lit_back = two_sided == 1 ? light(-p3d_Normal) : lit_front;
     }
+    // the puff's place in its cloud: darker towards the base (CloudDesign.puff_shades)
+    float shade = texelFetch(puff_shade, gl_InstanceID).r;
+    lit_front *= shade;
+    lit_back *= shade;
     if (texture_only == 1) {
         lit_front = vec3(-1.0);
     }
@@ -240,9 +245,13 @@ class PuffField:
 
         tex = Texture("puff-data")
         tex.setupBufferTexture(capacity, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic)
+        shade = Texture("puff-shade")
+        shade.setupBufferTexture(capacity, Texture.T_float, Texture.F_r32, GeomEnums.UH_dynamic)
         self._buffer = tex
+        self._shade_buffer = shade
         self._capacity = capacity
         self.nodepath.setShaderInput("puff_data", tex)
+        self.nodepath.setShaderInput("puff_shade", shade)
 
     @property
     def triangle_count(self) -> int:
@@ -284,10 +293,18 @@ class PuffField:
         material: Material | None = None,
         light: Light | None = None,
         eye: npt.ArrayLike | None = None,
+        shades: npt.ArrayLike | None = None,
     ) -> None:
-        """Draw puffs at ``centers`` (n, 3) with radii ``sizes`` (n,) this frame, far ones first."""
+        """Draw puffs at ``centers`` (n, 3) with radii ``sizes`` (n,) this frame, far ones first.
+
+        ``shades`` (n,) multiplies each puff's lit colour (default 1: all alike); see
+        :meth:`dynfx.clouds.cloudfile.CloudDesign.puff_shades` for Wang's top-to-bottom shading.
+        """
         c = np.asarray(centers, dtype=np.float32).reshape(-1, 3)
         s = np.broadcast_to(np.asarray(sizes, dtype=np.float32), (c.shape[0],))
+        sh = np.broadcast_to(
+            np.asarray(1.0 if shades is None else shades, dtype=np.float32), (c.shape[0],)
+        )
         n = c.shape[0]
         if n > self._capacity:
             self._grow(max(n, 2 * self._capacity))
@@ -308,6 +325,9 @@ class PuffField:
         if n:
             ram = memoryview(self._buffer.modifyRamImage()).cast("B")
             ram[: data.nbytes] = data.tobytes()
+            shade = np.ascontiguousarray(sh[self.order])
+            ram = memoryview(self._shade_buffer.modifyRamImage()).cast("B")
+            ram[: shade.nbytes] = shade.tobytes()
         self.count = n
         self.nodepath.setInstanceCount(n)
 

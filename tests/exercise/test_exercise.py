@@ -109,7 +109,7 @@ def test_exercise_with_30_percent_loss_still_converges(tmp_path: Path) -> None:
         "--address-base",
         _base(2),
     )
-    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.returncode == 0, (doc["verdict"], doc.get("explosions_missed"), r.stderr[-2000:])
     lost = sum(h.get("faults", {}).get("lost", 0) for h in doc["hosts"])
     assert lost > 0, "the receivers really dropped datagrams"
     assert doc["verdict"]["terrain identical on every host"], doc["terrain"]

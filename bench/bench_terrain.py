@@ -6,7 +6,8 @@
    to 64 bytes), beside the thesis's 1.5 % and 2.2 %. One PDU per datagram, as the thesis sent
    them (changes at 30 or 60 per second never share an instant, so bundling does not apply).
 2. Sustained Create/Modify throughput through a terrain-manager process over loopback UDP with
-   zero loss: Detonation PDUs in, Create/Modify PDUs out, recorder on; baseline: the same traffic
+   zero loss: Detonation PDUs in (64 firing hosts, as each owns at most 32,767 records),
+   Create/Modify PDUs out, recorder on; baseline: the same traffic
    through a plain forwarding process (dynfx.net.relay, no faults) in the same run.
 3. A late joiner reconciling 65,535 entities (three owning hosts): wall-clock seconds until its
    matrix equals the terrain manager's (in process, fake network clock; the reply rate limit sets
@@ -159,7 +160,7 @@ def throughput(n: int) -> dict[str, Any]:
     rng = random.Random(3)
     h = Header()
     dets = [
-        encode_pdu(Detonation(firing_entity_id=(1, 10 + i % 4, 1), event_id=(1, 10, i % 65536),
+        encode_pdu(Detonation(firing_entity_id=(1, 10 + i % 64, 1), event_id=(1, 10, i % 65536),
                               location=frame.point_to_ecef((rng.uniform(0, 1e4), rng.uniform(0, 1e4), 0.0))), h)
         for i in range(n)
     ]  # fmt: skip
@@ -250,6 +251,7 @@ def late_joiner(n: int, hosts: int = 3) -> dict[str, Any]:
     p = Player(PlayerConfig(1, 99, (1, 1)), wall=lambda: net.now)
     net.add(("10.0.0.99", 3000), p)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     start = net.now
     while True:
         net.run_for(0.05)
@@ -258,6 +260,7 @@ def late_joiner(n: int, hosts: int = 3) -> dict[str, Any]:
         if net.now - start > 120:
             break
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     equal = p.matrix.digest() == tm.matrix.digest()
     t1 = time.perf_counter()
     decoded = sum(
@@ -272,6 +275,7 @@ def late_joiner(n: int, hosts: int = 3) -> dict[str, Any]:
         "owning_hosts": hosts,
         "converged": equal,
         "wall_seconds": round(wall, 3),
+        "cpu_seconds": round(cpu, 3),
         "network_seconds": round(net.now - start, 3),
         "target_seconds": 2.0,
         "reply_datagrams": len(pages),

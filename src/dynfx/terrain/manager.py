@@ -105,8 +105,9 @@ class _Bucket:
 @dataclass
 class _Job:
     dest: Addr
-    pages: list[Any]  # ReplyId or ReplyObject models still to send
+    pages: deque[Any]  # ReplyId or ReplyObject models still to send
     name: str
+    head: bytes | None = None  # the next page, encoded (it may wait for the rate limiter)
 
 
 class TerrainManager(EngineBase):
@@ -343,7 +344,7 @@ class TerrainManager(EngineBase):
         entries = heads_entries([(self.address, own), *heads])
         n = entries_per_page(self.max_datagram)
         pages = [ReplyId(entries=tuple(entries[i : i + n])) for i in range(0, len(entries), n)]
-        self._jobs.append(_Job(addr, pages, "reply_id"))
+        self._jobs.append(_Job(addr, deque(pages), "reply_id"))
 
     def reply_chain(self, pdu: RequestObject) -> tuple[HostKey, list[Record], bool] | None:
         """The records answering ``pdu`` (with brackets when only sequence bounds limit it)."""
@@ -383,7 +384,7 @@ class TerrainManager(EngineBase):
         replies = [ReplyObject(records=tuple(to_create_modify(r) for r in p)) for p in pages]
         if not replies:  # a filtered request that nothing matched: say so with an empty reply
             replies = [ReplyObject(records=())]
-        self._jobs.append(_Job(addr, replies, "reply_object"))
+        self._jobs.append(_Job(addr, deque(replies), "reply_object"))
 
     # -- sans-IO interface ------------------------------------------------------------------------------
     def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
@@ -426,14 +427,17 @@ class TerrainManager(EngineBase):
                 self._jobs.popleft()
                 continue
             bucket.refill(now)
-            data = self.encode(job.pages[0])
+            if job.head is None:
+                job.head = self.encode(job.pages[0])
+            data = job.head
             wait = max(bucket.wait(len(data)), self._total.wait(len(data)))
             if wait > 1e-6:  # (float rounding must not turn a deadline into a busy loop)
                 self._blocked_until = now + wait
                 return
             bucket.tokens -= len(data)
             self._total.tokens -= len(data)
-            job.pages.pop(0)
+            job.pages.popleft()
+            job.head = None
             if self.recorder is not None and self.config.log_replies:
                 self.recorder.log(self.wall(), "out", f"{job.dest[0]}:{job.dest[1]}", data)
             self.send(data, job.name, job.dest)

@@ -302,3 +302,27 @@ def test_missiles_fly_one_at_a_time_fire_es_detonation_and_others_see_them() -> 
     assert [
         eid for eid, _, kind in watcher.entities.positions(net.now, watcher.frame) if kind == 2
     ] == []
+
+
+def test_point_object_state_announces_craters_to_standard_dis_simulators() -> None:
+    from dynfx.dis import PointObjectState
+
+    tm = TerrainManager(ManagerConfig(*TM, point_objects=True))
+    at = tm.frame.point_to_ecef((100.0, 200.0, 0.0))
+    tm.receive_datagram(
+        encode_pdu(Detonation(firing_entity_id=(1, 10, 1), location=at), Header()),
+        ("127.0.0.10", 3000),
+        0.0,
+    )
+    pdus = [it.pdu for d, _ in tm.datagrams_to_send(0.0) for it in decode_datagram(d)]  # type: ignore[union-attr]
+    pos = [p for p in pdus if type(p) is PointObjectState]
+    assert len(pos) == 1 and pos[0].object_id == (1, 10, 1) and pos[0].location == at
+    crater = tm.matrix.get((1, 10), 1)
+    assert crater is not None
+    diameter = round(crater.length[1] * 2)
+    assert pos[0].specific_appearance & 0xFF == diameter and pos[
+        0
+    ].specific_appearance >> 8 == round(-crater.height[0] * 100)
+    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR))
+    p.receive_datagram(encode_pdu(pos[0], Header()), TM_ADDR, 0.0)  # ignored, not dropped
+    assert len(p.matrix) == 0 and not p.stats.drops

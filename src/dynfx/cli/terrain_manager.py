@@ -20,6 +20,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--db", type=Path, metavar="PATH", help="recorder database (SQLite, WAL)")
     parser.add_argument("--damage", type=Path, metavar="FILE", help="extra damage rules (JSON)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the test objects (key a)")
+    parser.add_argument(
+        "--point-objects",
+        action="store_true",
+        help="announce craters as DIS 7 Point Object State PDUs too (for other simulators)",
+    )
     add_transport_arguments(parser)
     try:
         from dynfx.viewer.shell import add_viewer_arguments
@@ -53,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         hosts=tuple(hosts),
         max_datagram=args.max_datagram,
         seed=args.seed,
+        point_objects=args.point_objects,
     )
     transport = UdpTransport(tcfg)  # a port in use fails here, before the database is touched
     try:

@@ -32,11 +32,13 @@ from dynfx.dis import (
     Deletion,
     Detonation,
     EntityState,
+    PointObjectState,
     ReplyId,
     ReplyObject,
     RequestId,
     RequestObject,
 )
+from dynfx.dis.point_object import crater_appearance
 from dynfx.terrain.damage import CRATER_RESULTS, IMPACT_RESULTS, DamageTable
 from dynfx.terrain.engine import Addr, EngineBase, Outgoing
 from dynfx.terrain.entities import EntityTable
@@ -52,7 +54,7 @@ from dynfx.terrain.matrix import (
     tombstone,
 )
 from dynfx.terrain.recorder import Recorder
-from dynfx.terrain.seqspace import MAX_CURRENT, WINDOW, back_from, unwrap
+from dynfx.terrain.seqspace import MAX_CURRENT, WINDOW, back_from, unwrap, wire
 from dynfx.terrain.wire import (
     entries_per_page,
     heads_entries,
@@ -82,6 +84,7 @@ class ManagerConfig:
     max_jobs: int = 256
     bundle: bool = True  # several Create/Modify PDUs of one instant share a datagram
     log_replies: bool = False  # the PDU log keeps input and changes; replies can be re-derived
+    point_objects: bool = False  # announce each crater as a DIS 7 Point Object State PDU too
     seed: int = 0
 
 
@@ -286,6 +289,8 @@ class TerrainManager(EngineBase):
             if rec is not None:
                 self.craters += 1
                 self.event("crater", record=rec, rule=c.rule)
+                if self.config.point_objects:
+                    self._point_object(rec, c.diameter_m, c.depth_m, pdu.location)
         elif pdu.detonation_result in IMPACT_RESULTS:
             hit = self._object_at(p)
             if hit is None:
@@ -298,6 +303,19 @@ class TerrainManager(EngineBase):
                     orientation=hit.orientation, height=hit.height, length=hit.length,
                     width=hit.width, appearance=after,
                 )  # fmt: skip
+
+    def _point_object(
+        self, rec: Record, diameter: float, depth: float, ecef: tuple[float, float, float]
+    ) -> None:
+        """The crater for simulators that know only standard DIS (Point Object State, 1.1.3)."""
+        pos = PointObjectState(
+            object_id=(rec.owner[0], rec.owner[1], rec.object_id),
+            update_number=wire(rec.seq),
+            location=ecef,
+            specific_appearance=crater_appearance(diameter, depth),
+            requester_id=self.address,
+        )
+        self.send(self.encode(pos), "point_object_state", bundle=self.config.bundle)
 
     def _object_at(self, p: tuple[float, float, float]) -> Record | None:
         """The standing non-crater object whose footprint holds ``p`` (5 m tolerance)."""

@@ -287,6 +287,56 @@ def late_joiner(n: int, hosts: int = 3) -> dict[str, Any]:
     }
 
 
+def late_joiner_udp(n: int, hosts: int = 3) -> dict[str, Any]:
+    """The same over loopback UDP: a terrain-manager process restarted from a recorder holding
+    ``n`` entities, a player process joining; seconds from its first Request ID until its matrix
+    is complete (monotonic clocks are shared by the processes of one machine)."""
+    from dynfx.terrain.recorder import Recorder
+
+    tmp = Path(tempfile.mkdtemp())
+    tm = TerrainManager(ManagerConfig(1, 1), recorder=Recorder(tmp / "lj.db"))
+    rng = random.Random(6)
+    for i in range(n):
+        tm.create_modify(
+            (1, 10 + i % hosts), location=(rng.uniform(0, 1e4), rng.uniform(0, 1e4), 0.0)
+        )
+        if i % 4096 == 0:
+            tm.datagrams_to_send(0.0)
+    tm.datagrams_to_send(0.0)
+    tm.recorder.close()  # type: ignore[union-attr]
+    addrs = []
+    for _ in range(2):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.bind(("127.0.0.1", 0))
+            addrs.append(f"127.0.0.1:{s.getsockname()[1]}")
+    tm_p = subprocess.Popen(
+        [sys.executable, "-m", "dynfx", "terrain-manager", "--site", "1", "--host", "1", "--bind", addrs[0],
+         "--peer", addrs[1], "--db", str(tmp / "lj.db"), "--headless"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    time.sleep(2.0)  # loading the recorder
+    pl = subprocess.Popen(
+        [sys.executable, "-m", "dynfx", "player", "--site", "1", "--host", "99", "--terrain-manager", "1:1",
+         "--bind", addrs[1], "--peer", addrs[0], "--headless", "--duration", "8", "--dump-matrix", str(tmp / "p.json")],
+        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    out, _ = pl.communicate(timeout=60)
+    tm_p.terminate()
+    tm_p.wait(30)
+    summary = json.loads(out.decode().strip().splitlines()[-1])
+    joined, done = summary["joined_at"], summary["last_reconciled"]
+    return {
+        "entities": n,
+        "converged": summary["records"] == n
+        and summary["holes"] == 0
+        and summary["digest"] == tm.matrix.digest(),
+        "seconds_from_request_id_to_complete": None if done is None else round(done - joined, 3),
+        "target_seconds": 2.0,
+        "request_objects": summary["stats"]["pdus_out"].get("request_object", 0),
+        "reply_objects": summary["stats"]["pdus_in"].get("reply_object", 0),
+    }
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--full", action="store_true", help="full sizes (DYNFX_FULL=1 does the same)")
@@ -298,6 +348,7 @@ def main() -> int:
         "ethernet": [ethernet(r, 60.0 if full else 20.0) for r in (30, 60)],
         "throughput": throughput(200_000 if full else 30_000),
         "late_joiner": late_joiner(65_535 if full else 16_384),
+        "late_joiner_udp": late_joiner_udp(65_535 if full else 16_384),
     }
     print(json.dumps(doc, indent=1))
     return 0

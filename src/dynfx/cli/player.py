@@ -94,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
             "missiles_fired": engine.fired,
             "holes": sum(len(h) for h in engine.holes().values()),
             "terrain_manager_addr": list(engine.tm_addr) if engine.tm_addr else None,
+            "joined_at": engine.joined_at,
             "last_reconciled": engine.last_reconciled,
             "digest": engine.matrix.digest(),
             "stats": engine.stats.to_json(),

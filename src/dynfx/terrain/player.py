@@ -127,6 +127,7 @@ class Player(EngineBase):
         self.fired = 0
         self.detonations: list[Vec3] = []
         self.last_reconciled: float | None = None
+        self.joined_at: float | None = None  # engine time of the first Request ID
         self._started = False
         self._reqid_at = 0.0
         self._repair_at: float | None = None
@@ -437,6 +438,7 @@ class Player(EngineBase):
     def handle_timer(self, now: float) -> None:
         if not self._started:
             self._started = True
+            self.joined_at = now
             self.request_id(now)
             self._heartbeat(now)
             if self.firing:

@@ -326,3 +326,31 @@ def test_point_object_state_announces_craters_to_standard_dis_simulators() -> No
     p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR))
     p.receive_datagram(encode_pdu(pos[0], Header()), TM_ADDR, 0.0)  # ignored, not dropped
     assert len(p.matrix) == 0 and not p.stats.drops
+
+
+@settings(
+    max_examples=12 if __import__("os").environ.get("DYNFX_FULL") != "1" else 100, deadline=None
+)
+@given(
+    seed=st.integers(0, 2**31),
+    loss=st.floats(0.0, 0.45),
+    duplicate=st.floats(0.0, 0.3),
+    reorder=st.floats(0.0, 0.5),
+)
+def test_players_converge_for_any_faults(
+    seed: int, loss: float, duplicate: float, reorder: float
+) -> None:
+    faults = FaultSpec(loss=loss, duplicate=duplicate, reorder=reorder, jitter=0.02, seed=seed)
+    net = SimNet(faults=faults)
+    tm = make(net)
+    ps = [player(net, h, auto_fire=True, max_missiles=3) for h in (10, 11)]
+    rng = random.Random(seed)
+    for _ in range(20):
+        net.run_for(rng.uniform(0.0, 2.0))
+        if rng.random() < 0.5:
+            tm.test_create()
+        else:
+            tm.test_delete()
+    late = player(net, 12)
+    net.run_for(150.0)
+    assert converged(tm, *ps, late)

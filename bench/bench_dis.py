@@ -319,9 +319,16 @@ def main() -> int:
             for key, (fn, count) in timed.items():
                 ours[key] = max(ours.get(key, 0.0), best(fn, count, reps))
             if python is not None and not failure:
-                run = subprocess.run(
-                    [python, str(script), str(spec)], capture_output=True, text=True, timeout=3600
-                )
+                try:
+                    run = subprocess.run(
+                        [python, str(script), str(spec)],
+                        capture_output=True,
+                        text=True,
+                        timeout=3600,
+                    )
+                except (OSError, subprocess.SubprocessError) as exc:
+                    failure = f"opendis peer could not run: {exc}"
+                    continue
                 if run.returncode != 0:
                     failure = f"opendis peer failed: {run.stderr.strip().splitlines()[-1:]}"
                     continue

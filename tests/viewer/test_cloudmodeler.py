@@ -46,7 +46,8 @@ PROBE = textwrap.dedent(
         x, y, z, h, p = args.eye
         eye = EyeState(pos=(x, y, z), heading=h, pitch=p)
     panel = None if args.panel is None else args.panel == "on"
-    sys.exit(run_tool(Probe(args.file, None, eye=eye, panel=panel), options_from_args(args)))
+    tool = Probe(args.file, None, eye=eye, panel=panel, resolution=args.cloud_resolution)
+    sys.exit(run_tool(tool, options_from_args(args)))
     """
 )
 
@@ -264,3 +265,35 @@ def test_the_sun_lights_the_side_of_the_puff_it_shines_on(tmp_path):
     assert right4 > left4 + 0.01
     # the same texture in both: only the light moved from the left side to the right
     assert left3 - left4 > 0.01 and right4 - right3 > 0.01
+
+
+def test_half_resolution_puffs_give_the_same_picture(tmp_path):
+    keys = "c f8 u 4 f3"
+    _, _, full = run_modeler(tmp_path, keys, None, "--cloud-resolution", "1", name="full")
+    _, _, half = run_modeler(tmp_path, keys, None, "--cloud-resolution", "0.5", name="half")
+    import numpy as np
+
+    assert _cloud_fraction(half) > 0.3
+    body = (slice(60, 160), slice(0, 320))  # below the HUD, above the message line
+    assert np.abs(full[body] - half[body]).mean() < 0.02
+    assert abs(_cloud_fraction(full) - _cloud_fraction(half)) < 0.05
+
+
+def test_bad_cloud_resolution_is_a_user_error(tmp_path):
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dynfx",
+            "cloudmodeler",
+            "-w",
+            str(tmp_path / "c.json"),
+            "--offscreen",
+            "--cloud-resolution",
+            "2",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and "--cloud-resolution must be 0.05..1, got 2" in r.stderr

@@ -62,6 +62,22 @@ SCRIPT = textwrap.dedent(
     out["fogged"] = shot()
     f.remove()
 
+    # the half-resolution pass: the same puff drawn off-screen, hidden by an opaque card in front
+    from panda3d.core import CardMaker
+    from dynfx.viewer.puffs import LowResolutionPass
+    base.render.setShaderInput("fog_on", 0)
+    base.render.clearFog()
+    base.setBackgroundColor(0, 0, 1, 1)
+    low = LowResolutionPass(base, 0.5)
+    f = low.attach(PuffField(base.render, 4, form="sprite"))
+    f.update(np.array([[0, 60, 0]], np.float32), [10], white, Light())
+    out["low_open"] = shot()
+    cm = CardMaker("wall"); cm.setFrame(-3, 3, -3, 3)
+    wall = base.render.attachNewNode(cm.generate()); wall.setY(30); wall.setColor(0, 1, 0, 1)
+    wall.setShaderOff(1)
+    out["low_hidden"] = shot()
+    wall.removeNode(); f.remove(); low.remove()
+
     n = NodePerPuff(base.render)
     n.update(np.array([[0, 50, 0], [5, 80, 0]]), [5, 5])
     base.render.clearFog()
@@ -130,3 +146,10 @@ def test_per_puff_shade_darkens_only_that_puff(probe):
     _, corner, left, right = probe["shaded"]
     assert corner == [0.0, 0.0, 1.0]
     assert sum(left) > sum(right) + 0.3  # the puff with shade 0.3 is the darker one
+
+
+def test_half_resolution_pass_draws_the_puff_and_keeps_occlusion(probe):
+    centre, corner, _, _ = probe["low_open"]
+    assert min(centre) > 0.5 and corner == [0.0, 0.0, 1.0]  # the puff, composited over the sky
+    hidden = probe["low_hidden"][0]
+    assert hidden == pytest.approx([0.0, 1.0, 0.0], abs=0.02)  # the wall in front hides it

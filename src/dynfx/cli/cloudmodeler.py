@@ -48,6 +48,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--panel", choices=("on", "off"), help="show the mouse panel (default: on in a window)"
     )
+    parser.add_argument(
+        "--cloud-resolution",
+        type=float,
+        default=0.5,
+        metavar="R",
+        help="draw the puffs at R times the window's resolution, 0.05..1"
+        " (default 0.5: a quarter of the pixels, the same picture)",
+    )
     add_viewer_arguments(parser)
 
 
@@ -76,5 +84,7 @@ def run(args: argparse.Namespace) -> int:
         x, y, z, h, p = args.eye
         eye = EyeState(pos=(x, y, z), heading=h, pitch=p)
     panel = None if args.panel is None else args.panel == "on"
-    tool = CloudModelerTool(path, design, eye=eye, panel=panel)
+    if not 0.05 <= args.cloud_resolution <= 1.0:
+        raise UserError(f"--cloud-resolution must be 0.05..1, got {args.cloud_resolution:g}")
+    tool = CloudModelerTool(path, design, eye=eye, panel=panel, resolution=args.cloud_resolution)
     return run_tool(tool, options_from_args(args))

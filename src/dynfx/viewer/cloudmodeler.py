@@ -133,8 +133,11 @@ class CloudModelerTool(Tool):
         design: CloudDesign | None = None,
         eye: EyeState | None = None,
         panel: bool | None = None,
+        resolution: float = 0.5,
     ) -> None:
         self.modeler = Modeler(path, design)
+        self.resolution = resolution  # the puffs' share of the window's resolution
+        self.low_pass: Any = None
         self._fixed_eye = eye
         self._panel_wanted = panel
         self.app: ViewerApp | None = None
@@ -158,6 +161,10 @@ class CloudModelerTool(Tool):
         lens.setNearFar(0.5, 250_000.0)
         # near puffs: bilinear filtering looks the same as trilinear and draws ~30 % faster
         self.texture = load_puff_texture(mipmaps=False)
+        if self.resolution < 1.0:
+            from dynfx.viewer.puffs import LowResolutionPass
+
+            self.low_pass = LowResolutionPass(app.base, self.resolution)
         d = self.modeler.design
         start = self._fixed_eye or frame_eye(d)
         self.eye = MouseEye(start, self._eye_params(d))
@@ -187,6 +194,8 @@ class CloudModelerTool(Tool):
             self.puffs = PuffField(
                 self.app.render, max(d.puff_count, 256), self.texture, form=d.form
             )
+            if self.low_pass is not None:
+                self.low_pass.attach(self.puffs)
         centres, sizes = d.puffs()
         self._centres = centres + np.array([0.0, 0.0, cloud_altitude(d)])
         self._sizes = sizes

@@ -398,3 +398,97 @@ class NodePerPuff:
 
     def remove(self) -> None:
         self.root.removeNode()
+
+
+class LowResolutionPass:
+    """Draw puff fields into an off-screen buffer ``factor`` times the window's size, then lay it
+    over the scene: the usual cure for fill-bound particles (a quarter of the pixels at 0.5).
+
+    The buffer's camera follows the main camera with the same lens. It draws the whole scene, but
+    everything except the puffs only into its depth buffer (colour writes off), so terrain still
+    hides the clouds behind it. The puffs blend into a transparent buffer with premultiplied alpha
+    (colour: alpha, 1 - alpha; alpha: 1, 1 - alpha), and a full-screen card composites it
+    (1, 1 - alpha) under the 2-D overlays. The picture matches the full-resolution one but for
+    softer puff edges; puffs are soft anyway.
+    """
+
+    MAIN_MASK = 0
+    LOW_MASK = 1
+
+    def __init__(self, base: Any, factor: float = 0.5) -> None:
+        from panda3d.core import (
+            BitMask32,
+            CardMaker,
+            ColorBlendAttrib,
+            ColorWriteAttrib,
+            FrameBufferProperties,
+            RenderState,
+            Texture,
+        )
+
+        if not 0.05 <= factor <= 1.0:
+            raise ValueError(f"factor must be 0.05..1, got {factor}")
+        self.factor = factor
+        w, h = base.win.getXSize(), base.win.getYSize()
+        self.texture = Texture("puffs-low-resolution")
+        fbp = FrameBufferProperties()
+        fbp.setRgbaBits(8, 8, 8, 8)
+        fbp.setDepthBits(24)
+        size = (max(1, int(w * factor)), max(1, int(h * factor)))
+        self.buffer = base.win.makeTextureBuffer(
+            "puffs-low-resolution", *size, self.texture, False, fbp
+        )
+        if self.buffer is None:
+            raise RuntimeError("could not make the off-screen buffer for the puffs")
+        self.buffer.setSort(-10)
+        self.buffer.setClearColorActive(True)
+        self.buffer.setClearColor((0, 0, 0, 0))
+        self.camera = base.makeCamera(self.buffer, lens=base.camLens)
+        self.camera.reparentTo(base.camera)
+        self.camera.node().setCameraMask(BitMask32.bit(self.LOW_MASK))
+        self.camera.node().setInitialState(
+            RenderState.make(ColorWriteAttrib.make(ColorWriteAttrib.COff))
+        )
+        base.cam.node().setCameraMask(BitMask32.bit(self.MAIN_MASK))
+        cm = CardMaker("puffs-composite")
+        cm.setFrameFullscreenQuad()
+        cm.setUvRange(self.texture)  # the part of a padded (power-of-two) texture that was drawn
+        self.card = base.render2d.attachNewNode(cm.generate())
+        self.card.setTexture(self.texture)
+        self.card.setAttrib(
+            ColorBlendAttrib.make(
+                ColorBlendAttrib.MAdd,
+                ColorBlendAttrib.OOne,
+                ColorBlendAttrib.OOneMinusIncomingAlpha,
+            )
+        )
+        self.card.setBin("background", 0)
+        self.card.setDepthTest(False)
+        self.card.setDepthWrite(False)
+        self._base = base
+
+    def attach(self, field: PuffField) -> PuffField:
+        """Draw ``field`` through this pass (and no longer in the main window directly)."""
+        from panda3d.core import BitMask32, ColorBlendAttrib, ColorWriteAttrib
+
+        np_ = field.nodepath
+        np_.hide(BitMask32.bit(self.MAIN_MASK))
+        np_.show(BitMask32.bit(self.LOW_MASK))
+        np_.setAttrib(ColorWriteAttrib.make(ColorWriteAttrib.CAll), 100)
+        np_.setAttrib(
+            ColorBlendAttrib.make(
+                ColorBlendAttrib.MAdd,
+                ColorBlendAttrib.OIncomingAlpha,
+                ColorBlendAttrib.OOneMinusIncomingAlpha,
+                ColorBlendAttrib.MAdd,
+                ColorBlendAttrib.OOne,
+                ColorBlendAttrib.OOneMinusIncomingAlpha,
+            ),
+            100,
+        )
+        return field
+
+    def remove(self) -> None:
+        self.card.removeNode()
+        self.camera.removeNode()
+        self._base.graphicsEngine.removeWindow(self.buffer)

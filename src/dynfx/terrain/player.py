@@ -210,18 +210,25 @@ class Player(EngineBase):
             return
         s.heard = now
         exts: list[int] = []
+        apply = self.matrix.apply
         for cm in recs:
             ext = unwrap(cm.sequence.number, s.head)
-            self.matrix.apply(from_create_modify(cm, ext))
-            self._apply(s, ext)
+            apply(from_create_modify(cm, ext))
+            if ext > s.head:
+                s.head = ext
             exts.append(ext)
         start = 0
         if len(exts) >= 2 and exts[0] >= exts[1]:  # head first: nothing current below exts[1]
             s.resolved.add(MIN_EXT, exts[1])
+            s.resolved.add(exts[0], exts[0])
             start = 1
+        # each ascending run of the chain is proven whole: its records, and nothing current between
+        run = exts[start]
         for a, b in zip(exts[start:], exts[start + 1 :], strict=False):
-            if a < b:
-                s.resolved.add(a, b)
+            if b <= a:
+                s.resolved.add(run, a)
+                run = b
+        s.resolved.add(run, exts[-1])
         s.resolved.trim_below(s.head - WINDOW + 1 - 1)
         if not s.holes():
             self.last_reconciled = now

@@ -42,6 +42,7 @@ from dynfx.clouds.cloudfile import CloudDesign
 from dynfx.exercise.host import ExerciseHost
 from dynfx.terrain.frame import WORLD_SIZE
 from dynfx.viewer.eye import EyeState, MouseEye
+from dynfx.viewer.scene import flat_background
 from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.winds.population import CloudState, puff_positions, step
 from dynfx.winds.scenario import Scenario
@@ -180,7 +181,7 @@ class BattlefieldTool(Tool):
             segs.drawTo(i, WORLD_SIZE, 0.2)
             segs.moveTo(0, i, 0.2)
             segs.drawTo(WORLD_SIZE, i, 0.2)
-        _flat(app.render.attachNewNode(segs.create()), 1)
+        flat_background(app.render.attachNewNode(segs.create()), 1)
 
     def _targets(self, app: ViewerApp) -> None:
         from dynfx.viewer.models import load_node
@@ -434,18 +435,6 @@ class BattlefieldTool(Tool):
             "samples": samples,
             "counts_last": self.counts(),
         }
-
-
-def _flat(node: Any, sort: int) -> None:
-    """Ground and grid: drawn first, unlit and unfogged (fixed-function fog is per vertex, and on
-    cards kilometres wide it would grey the whole ground out), never in the depth buffer."""
-    node.setLightOff(1)
-    node.setShaderOff(1)
-    node.setFogOff(2)
-    node.setTwoSided(True)
-    node.setBin("background", sort)
-    node.setDepthWrite(False)
-    node.setDepthTest(False)
 
 
 def _disc(

@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dynfx.viewer.eye import EyeState, MouseEye
+from dynfx.viewer.scene import flat_background
 from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.winds.cells import CellField
 from dynfx.winds.population import CloudState, puff_positions, step
@@ -290,21 +291,7 @@ class WindsTool(Tool):
         g = app.render.attachNewNode(cm.generate())
         g.setP(-90)
         g.setColor(*self.design.atmosphere.ground_color, 1.0)
-        self._flat(g, 0)
-
-    @staticmethod
-    def _flat(node: Any, sort: int) -> None:
-        # ground and tiles: drawn first, never written to depth, so that nothing z-fights with
-        # them from 17 km up and everything above the ground draws over them
-        # fixed-function fog is computed per vertex: on cards kilometres wide it would grey them out
-        # entirely, so the ground stays clear and the haze shows on the clouds
-        node.setLightOff(1)
-        node.setShaderOff(1)
-        node.setFogOff(2)
-        node.setTwoSided(True)
-        node.setBin("background", sort)
-        node.setDepthWrite(False)
-        node.setDepthTest(False)
+        flat_background(g, 0)
 
     def _cell_tiles(self, app: ViewerApp) -> None:
         from panda3d.core import CardMaker
@@ -323,7 +310,7 @@ class WindsTool(Tool):
             tile.setP(-90)  # CardMaker's frame is in X-Z; pitched down it maps (x, z) to (x, y)
             shade = 0.46 if (n + n // 5) % 2 == 0 else 0.38
             tile.setColor(shade, shade + 0.12, shade * 0.7, 1.0)
-            self._flat(tile, 1)
+            flat_background(tile, 1)
 
     def _cell_labels(self, app: ViewerApp) -> Any:
         from panda3d.core import TextNode

@@ -112,9 +112,10 @@ def test_target_model_is_plated_boxes_facing_outwards(tmp_path: Path) -> None:
         for _, centre, half, _ in _BOXES:
             d = c - np.asarray(centre)
             axis = int(np.argmax(np.abs(n)))
-            if abs(abs(d[axis]) - half[axis]) < 1e-3 and np.sign(d[axis]) == np.sign(n[axis]):
-                if all(abs(d[i]) <= half[i] + 1e-3 for i in range(3)):
-                    return True
+            on_face = abs(abs(d[axis]) - half[axis]) < 1e-3
+            outwards = np.sign(d[axis]) == np.sign(n[axis])
+            if on_face and outwards and all(abs(d[i]) <= half[i] + 1e-3 for i in range(3)):
+                return True
         return False
 
     assert all(on_face_facing_out(c, n) for c, n in zip(centres, normals, strict=True))

@@ -6,7 +6,9 @@ in view and as a drive through the middle (the worst frame rate of the drive is 
 Contenders, measured in the same run and the same window:
 
 - ``instanced_sprite``: :class:`dynfx.viewer.puffs.PuffField`, sprite form, one instanced draw;
-- ``instanced_classic``: the same with the thesis's three-octagon puff;
+- ``instanced_sprite_half``: the same drawn at half the window's resolution
+  (:class:`dynfx.viewer.puffs.LowResolutionPass`, the Cloud Modeler's default) and composited;
+- ``instanced_classic``: the instanced field with the thesis's three-octagon puff;
 - ``node_per_puff`` (the baseline): :class:`dynfx.viewer.puffs.NodePerPuff`, one scene node per
   puff (the thesis's pfDCS per puff sharing one pfGeode), fixed-function state, Panda3D's
   back-to-front transparent bin.
@@ -109,8 +111,9 @@ class Bench:
         from dynfx.clouds.distributions import Distribution
         from dynfx.viewer.atmosphere import apply_atmosphere
         from dynfx.viewer.cloudmodeler import cloud_altitude, frame_eye
-        from dynfx.viewer.puffs import NodePerPuff, PuffField
+        from dynfx.viewer.puffs import LowResolutionPass, NodePerPuff, PuffField
 
+        low: LowResolutionPass | None = None
         design = CloudDesign(puff_count=n, scale=10.0).with_distribution(
             Distribution.UNIFORM, depth, rows
         )
@@ -129,6 +132,9 @@ class Bench:
                 cam.setPos(*pos)  # Panda3D's cull re-sorts the nodes back to front every frame
         else:
             field = PuffField(self.base.render, n, self.texture, form=contender.split("_")[1])
+            if contender.endswith("_half"):
+                low = LowResolutionPass(self.base, 0.5)
+                low.attach(field)
 
             def place(pos: np.ndarray) -> None:
                 cam.setPos(*pos)
@@ -155,6 +161,8 @@ class Bench:
             chunk = path[s0 : s0 + self.segment]
             seg_ms.append(self._segment_ms(len(chunk), lambda i, c=chunk: place(c[i])))
         field.remove()
+        if low is not None:
+            low.remove()
         drive_mean = sum(seg_ms) / len(seg_ms)
         return {
             "still_fps": round(1000.0 / still_ms, 2),
@@ -163,7 +171,7 @@ class Bench:
             "still_cpu_ms_per_frame": round(still_cpu, 2),
             "drive_worst_fps": round(1000.0 / max(seg_ms), 2),
             "drive_mean_fps": round(1000.0 / drive_mean, 2),
-            "triangles": int(n * (6 if contender == "instanced_sprite" else 18)),
+            "triangles": int(n * (6 if contender.startswith("instanced_sprite") else 18)),
         }
 
     def field_fps(self, contender: str, n: int, frames: int) -> float:
@@ -256,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     base = _open((w, h))
     bench = Bench(base, segment)
     gsg = base.win.getGsg()
-    contenders = ["instanced_sprite", "instanced_classic", "node_per_puff"]
+    contenders = ["instanced_sprite", "instanced_sprite_half", "instanced_classic", "node_per_puff"]
     scenes = []
     for n, rows, depth, t_still, t_drive in THESIS:
         row: dict[str, Any] = {
@@ -277,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
                 "drive_worst": round(row[c]["drive_worst_fps"] / base_drive, 2),
                 "still_cpu_saving": round(base_cpu / row[c]["still_cpu_ms_per_frame"], 2),
             }
-            for c in contenders[:2]
+            for c in contenders[:3]
         }
         row["ratio_vs_thesis"] = {
             "still": round(row["instanced_sprite"]["still_fps"] / t_still, 1),

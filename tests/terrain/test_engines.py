@@ -354,3 +354,24 @@ def test_players_converge_for_any_faults(
     late = player(net, 12)
     net.run_for(150.0)
     assert converged(tm, *ps, late)
+
+
+def test_receivers_dead_reckon_a_missile_onto_its_true_flight() -> None:
+    from dynfx.dis import EntityState
+    from dynfx.terrain.entities import extrapolate
+
+    shooter = Player(PlayerConfig(1, 10, TM, seed=3, auto_fire=True))
+    shooter.handle_timer(0.0)  # joins, fires at once
+    flight = shooter.flight
+    assert flight is not None
+    es = [
+        it.pdu  # type: ignore[union-attr]
+        for d, _ in shooter.datagrams_to_send(0.0)
+        for it in decode_datagram(d)
+        if type(getattr(it, "pdu", None)) is EntityState and it.pdu.entity_id[2] == flight.number  # type: ignore[union-attr]
+    ]
+    assert len(es) == 1 and es[0].dead_reckoning.algorithm == 5  # FVW: gravity as acceleration
+    for dt in (0.5, 1.0, flight.duration * 0.9):
+        got = shooter.frame.point_from_ecef(extrapolate(es[0], dt))
+        want = flight.position(dt)
+        assert max(abs(a - b) for a, b in zip(got, want, strict=True)) < 0.01  # metres

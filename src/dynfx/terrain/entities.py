@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dynfx.dis import EntityState
+from dynfx.dis.deadreckon import extrapolate as dead_reckon
 from dynfx.terrain.frame import Frame, Vec3
 
 EntityId = tuple[int, int, int]
@@ -21,17 +22,24 @@ class Tracked:
 
 
 def extrapolate(pdu: EntityState, dt: float) -> Vec3:
-    """Dead-reckoned ECEF location ``dt`` seconds after ``pdu`` (position only; the grid shows no
-    orientation). Algorithms 1 static; 2/3/6/7 constant velocity; 4/5/8/9 velocity + acceleration
-    (body-axis accelerations are treated as world ones, close enough for a 2D icon)."""
+    """Dead-reckoned ECEF location ``dt`` seconds after ``pdu`` (IEEE 1278.1 algorithms 1-9 by
+    :mod:`dynfx.dis.deadreckon`); an algorithm outside 0-9 from a remote host counts as static."""
+    p = pdu.location
     alg = pdu.dead_reckoning.algorithm
-    p = np.asarray(pdu.location, dtype=np.float64)
-    if alg in (0, 1) or dt <= 0:
+    if dt <= 0 or not 1 < alg <= 9:
         return (float(p[0]), float(p[1]), float(p[2]))
-    v = np.asarray(pdu.linear_velocity, dtype=np.float64)
-    out = p + v * dt
-    if alg in (4, 5, 8, 9):
-        out = out + 0.5 * np.asarray(pdu.dead_reckoning.linear_acceleration) * dt * dt
+    loc, _ = dead_reckon(
+        alg,
+        p,
+        pdu.orientation,
+        pdu.linear_velocity,
+        pdu.dead_reckoning.linear_acceleration,
+        pdu.dead_reckoning.angular_velocity,
+        dt,
+    )
+    out = np.asarray(loc, dtype=np.float64).reshape(3)
+    if not np.all(np.isfinite(out)):
+        return (float(p[0]), float(p[1]), float(p[2]))
     return (float(out[0]), float(out[1]), float(out[2]))
 
 

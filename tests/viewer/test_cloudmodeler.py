@@ -297,3 +297,14 @@ def test_bad_cloud_resolution_is_a_user_error(tmp_path):
         timeout=60,
     )
     assert r.returncode == 2 and "--cloud-resolution must be 0.05..1, got 2" in r.stderr
+
+
+def test_home_goes_to_the_view_framing_the_current_cloud(tmp_path):
+    from dynfx.viewer.cloudmodeler import frame_eye
+
+    _, moved, _ = run_modeler(tmp_path, "arrow_up arrow_up c f8", 12, name="moved")
+    _, home, _ = run_modeler(tmp_path, "arrow_up arrow_up c f8 home", 12, name="home")
+    expected = frame_eye(cf.CloudDesign().with_count(100)).pos
+    assert moved["eye"] != pytest.approx(list(expected), abs=1.0)  # flying on, not re-framed
+    assert home["eye"] == pytest.approx(list(expected), abs=1e-6)
+    assert home["speed"] == 0

@@ -210,11 +210,12 @@ class CloudModelerTool(Tool):
             )
             != (d.puff_count, d.distribution, d.rows, d.depth, d.scale)
         )
-        if shape_changed and self._auto_framed:
-            start = frame_eye(d)
-            self.eye.start = start
-            self.eye.state = start
+        if shape_changed:
             self.eye.params = self._eye_params(d)
+            if self._fixed_eye is None:
+                self.eye.start = frame_eye(d)  # where `home` goes
+            if self._auto_framed:
+                self.eye.state = self.eye.start
         assert self.stratus is not None
         self.stratus.update(d.atmosphere)
         self._shown = d

@@ -375,3 +375,20 @@ def test_receivers_dead_reckon_a_missile_onto_its_true_flight() -> None:
         got = shooter.frame.point_from_ecef(extrapolate(es[0], dt))
         want = flight.position(dt)
         assert max(abs(a - b) for a, b in zip(got, want, strict=True)) < 0.01  # metres
+
+
+def test_reply_id_pages_each_lead_with_the_terrain_manager_and_fit_the_mtu() -> None:
+    from dynfx.dis import ReplyId, RequestId
+
+    tm = TerrainManager(ManagerConfig(*TM, max_datagram=200))
+    for h in range(60):
+        tm.create_modify((2, h))
+    tm.datagrams_to_send(0.0)
+    tm.receive_datagram(encode_pdu(RequestId(), Header()), ("127.0.0.10", 3000), 0.0)
+    out = tm.datagrams_to_send(0.0)
+    pages = [it.pdu for d, _ in out for it in decode_datagram(d)]  # type: ignore[union-attr]
+    assert all(type(p) is ReplyId for p in pages) and len(pages) > 1
+    assert all(len(d) <= 200 for d, _ in out)
+    assert all(p.entries[0].owner == TM for p in pages)
+    listed = {e.owner for p in pages for e in p.entries[1:]}
+    assert listed == {(2, h) for h in range(60)}

@@ -357,11 +357,15 @@ class TerrainManager(EngineBase):
         if not self._admit_job(addr, now):
             return
         heads = [(k, h) for k, h in self.matrix.heads() if h > 0 and k != self.address]
-        own = self.matrix.hosts[self.address].head
-        # the terrain manager's own entry first: players recognise their terrain manager by it
-        entries = heads_entries([(self.address, own), *heads])
-        n = entries_per_page(self.max_datagram)
-        pages = [ReplyId(entries=tuple(entries[i : i + n])) for i in range(0, len(entries), n)]
+        own = heads_entries([(self.address, self.matrix.hosts[self.address].head)])
+        # every page starts with the terrain manager's own entry: players recognise it by that,
+        # whichever page arrives first
+        others = heads_entries(heads)
+        n = entries_per_page(self.max_datagram) - 1
+        pages = [
+            ReplyId(entries=tuple(own + others[i : i + n]))
+            for i in range(0, max(len(others), 1), n)
+        ]
         self._jobs.append(_Job(addr, deque(pages), "reply_id"))
 
     def reply_chain(self, pdu: RequestObject) -> tuple[HostKey, list[Record], bool] | None:

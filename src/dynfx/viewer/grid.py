@@ -322,6 +322,8 @@ class GridTool(Tool):
             lines.append(f"craters made {e.craters}")
             lines.append(f"replies pending {e.pending_replies}")
         lines.append(f"bandwidth {s.bandwidth_bps(now) / 1000:.1f} kbit/s")
+        lines += ["", "brown disc: crater   grey: building", "orange: damaged   dark: destroyed",
+                  "blue: launcher (own: cyan)   red: missile"]  # fmt: skip
         return lines
 
     def counts(self) -> dict[str, int]:

@@ -116,3 +116,18 @@ def test_escape_ends_the_run_before_frames_are_done(tmp_path: Path) -> None:
 def test_bad_options_name_the_flag(kwargs: dict, field: str) -> None:
     with pytest.raises(UserError, match=field):
         ViewerOptions(**kwargs)
+
+
+def test_typed_plus_is_one_key_not_shift_and_shift_equals() -> None:
+    from dynfx.viewer.shell import ViewerApp
+
+    app = ViewerApp.__new__(ViewerApp)  # the input handlers only need the pending list
+    app._pending = []
+    for name in ("shift", "shift-=", "lshift"):
+        app._on_button_down(name)
+    app._on_keystroke("+")
+    app._on_button_down("f1")
+    app._on_button_down("shift-f1")
+    app._on_button_down("page_up")
+    app._on_keystroke("A")
+    assert app._pending == ["+", "f1", "shift-f1", "page_up", "a"]

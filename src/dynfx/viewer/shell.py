@@ -37,6 +37,9 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from panda3d.core import NodePath
 
 PHASES = ("network", "input", "simulate", "sync", "draw")
+MODIFIERS = frozenset(
+    {"shift", "control", "alt", "meta", "lshift", "rshift", "lcontrol", "rcontrol", "lalt", "ralt"}
+)
 
 
 @dataclass(frozen=True)
@@ -296,8 +299,12 @@ class ViewerApp:
         self.base.accept("dynfx-keystroke", self._on_keystroke)
 
     def _on_button_down(self, name: str) -> None:
-        # printable keys come through the keystroke event (so shift+= gives "+"); others by name
-        if len(name) == 1 and name.isprintable() and name != " ":
+        # printable keys come through the keystroke event (so shift+= gives "+"); others by name.
+        # Modifiers alone are not key presses, and "shift-=" is the keystroke "+" again.
+        base_name = name.rsplit("-", 1)[-1] if "-" in name[1:] else name
+        if name in MODIFIERS or (
+            len(base_name) == 1 and base_name.isprintable() and base_name != " "
+        ):
             return
         self._pending.append(name)
 

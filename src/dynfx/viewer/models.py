@@ -54,6 +54,19 @@ _PRIMITIVES = {
 _TEXTURE_MISSING = re.compile(r'Texture "([^"]+)" does not exist|couldn\'t read: (\S+)')
 
 
+_DRIVE = re.compile(r"[A-Za-z]:[/\\]")
+
+
+def _as_named(name: str) -> str:
+    """A missing texture's name as the model file names it: Panda3D reports it joined to a search
+    directory (the working directory, or a path relative to where the model was converted)."""
+    drive = _DRIVE.search(name)
+    if drive is not None:  # a Windows path such as C:/Work/...: everything before it was added
+        return name[drive.start() :]
+    cwd = str(Path.cwd()) + "/"
+    return name[len(cwd) :] if name.startswith(cwd) else name
+
+
 @dataclass
 class LoadedModel:
     """A model's geo-sets (in Panda3D's traversal order) and what loading it warned about."""
@@ -123,8 +136,7 @@ def load_node(path: str | Path) -> tuple[Any, list[str]]:
     warnings = []
     for m in _TEXTURE_MISSING.finditer(text):
         name = m.group(1) or m.group(2)
-        cwd = str(Path.cwd()) + "/"
-        name = name[len(cwd) :] if name.startswith(cwd) else name  # as the file names it
+        name = _as_named(name)
         warning = f"{path}: texture {name} not found; drawing untextured"
         if warning not in warnings:
             warnings.append(warning)
@@ -371,7 +383,7 @@ def _egg_of(filename: Any, text: str) -> tuple[Any, Any, list[str]]:
         )
         chatter = run.stdout + run.stderr
         for m in re.finditer(r"File does not exist: (\S+)", chatter):
-            w = f"{text}: texture {m.group(1)} not found; drawing untextured"
+            w = f"{text}: texture {_as_named(m.group(1))} not found; drawing untextured"
             if w not in warnings:
                 warnings.append(w)
         if run.returncode != 0 or not out.is_file():
@@ -544,10 +556,8 @@ def load_source_polygons(path: str | Path) -> LoadedModel:
     data, _, warnings = _egg_of(filename, text)
     model_dir = Path(filename.toOsSpecific()).parent
     geosets, counts, missing = polygon_geosets(data, model_dir)
-    cwd = str(Path.cwd()) + "/"
     for name in sorted(missing):
-        name = name[len(cwd) :] if name.startswith(cwd) else name  # as the file names it
-        w = f"{text}: texture {name} not found; drawing untextured"
+        w = f"{text}: texture {_as_named(name)} not found; drawing untextured"
         if w not in warnings:
             warnings.append(w)
     model = LoadedModel(text, geosets, warnings)

@@ -117,6 +117,7 @@ class ExerciseHost:
         self.joined_at: float | None = None
         self.reconciled_at: list[float] = []
         self.catch_up: dict[str, float] = {}
+        self.last_change = 0.0  # when the terrain last changed here (a Create/Modify or Deletion)
 
     # ----- the loop -------------------------------------------------------------------------
     def pump(self, timeout: float = 0.0) -> None:
@@ -126,6 +127,8 @@ class ExerciseHost:
         self.pump_.poll(timeout)
         now = self.clock()
         while (ev := self.engine.next_event()) is not None:
+            if ev.kind == "changed":
+                self.last_change = now
             if ev.kind == "reconciled":
                 if not self.reconciled_at:  # the catch-up: what it took to get the terrain
                     out = self.engine.stats.pdus_out
@@ -151,6 +154,10 @@ class ExerciseHost:
                 if ex is not None:
                     key = "{}:{}:{}".format(*ex.target.entity)
                     self.explosion_times[key] = round(time.time() - self.epoch, 3)
+
+    def missiles_in_flight(self) -> int:
+        """Munitions (entity kind 2) this host is dead-reckoning now."""
+        return sum(1 for t in self.engine.entities.entities.values() if t.pdu.entity_type[0] == 2)
 
     def close(self) -> None:
         self.transport.close()

@@ -24,11 +24,13 @@ from typing import Any
 
 from dynfx.errors import UserError
 from dynfx.exercise.capture import CaptureTap, pdu_type_names, write_pcap
-from dynfx.exercise.host import ExerciseHost, load_forms
+from dynfx.exercise.host import RECONCILE_S, ExerciseHost, load_forms
 from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.report import traffic_summary, write_report
 
 SETTLE_S = 8.0
+QUIET_S = 3 * RECONCILE_S  # the terrain must be unchanged this long before the exercise ends
+MAX_EXTRA_S = 40.0
 STOP_TIMEOUT_S = 10.0
 
 
@@ -66,6 +68,8 @@ class Exercise:
         self._late_started = False
         self._stopped_firing = False
         self._done = False
+        self._extending = False
+        self.ended_at: float | None = None
         self.processes = [self._terrain_manager()] + [
             self._player(i) for i in range(self.plan.players)
         ]
@@ -163,8 +167,19 @@ class Exercise:
         if not self._late_started and now >= self.plan.late_join_at:
             self._late_started = True
             self._start(self.processes[-1])
-        if now >= self.plan.duration_s + self.settle_s:
+        end = self.plan.duration_s + self.settle_s
+        if now >= end:
+            # a missile launched just before firing stopped may still be in the air, and a crater it
+            # makes must reach every host: wait for the sky to clear and the terrain to be quiet for
+            # a few reconciliation periods (at most MAX_EXTRA_S longer)
+            busy = self.host.missiles_in_flight() > 0 or now - self.host.last_change < QUIET_S
+            if busy and now < end + MAX_EXTRA_S:
+                if not self._extending:
+                    self._extending = True
+                    self._say(f"{now:6.1f} s  waiting for missiles in flight and a quiet terrain")
+                return True
             self._done = True
+            self.ended_at = now
             return False
         return True
 
@@ -235,7 +250,7 @@ class Exercise:
         # Detonations are events: compare the explosions every host had time to hear, i.e. those
         # that happened before the last second of the run (a missile launched just before firing
         # stopped may land while the processes are being stopped)
-        cutoff = self.plan.duration_s + self.settle_s - 1.0
+        cutoff = (self.ended_at or self.elapsed()) - 1.0
         first_seen: dict[str, float] = {}
         for h in hosts:
             for tid, at in (h.get("explosion_times") or {}).items():

@@ -392,3 +392,27 @@ def test_reply_id_pages_each_lead_with_the_terrain_manager_and_fit_the_mtu() -> 
     assert all(p.entries[0].owner == TM for p in pages)
     listed = {e.owner for p in pages for e in p.entries[1:]}
     assert listed == {(2, h) for h in range(60)}
+
+
+def test_through_a_relay_hub_dropping_30_duplicating_10_reordering_30_percent() -> None:
+    from dynfx.terrain.simnet import Hub, via
+
+    for seed in range(25 if __import__("os").environ.get("DYNFX_FULL") != "1" else 200):
+        net = SimNet()
+        hub_a = ("127.0.0.100", 4000)
+        members = [TM_ADDR] + [(f"127.0.0.{h}", 3000) for h in (10, 11, 12)]
+        net.add(hub_a, Hub(members, FaultSpec(loss=0.3, duplicate=0.1, reorder=0.3, seed=seed)))
+        tm = TerrainManager(ManagerConfig(*TM), wall=lambda: net.now)  # noqa: B023
+        net.add(TM_ADDR, via(tm, hub_a))
+        ps = []
+        for h in (10, 11, 12):
+            cfg = PlayerConfig(1, h, TM, auto_fire=h < 12, fire_interval=0.2, max_missiles=4,
+                               reconcile_interval=0.5, speed=5000.0, seed=h)  # fmt: skip
+            ps.append(Player(cfg, wall=lambda: net.now))  # noqa: B023
+        for p in ps[:2]:
+            net.add((f"127.0.0.{p.host}", 3000), via(p, hub_a))
+        net.run(4.0)
+        net.add(("127.0.0.12", 3000), via(ps[2], hub_a))  # late
+        net.run(15.0)
+        assert all(p.tm_addr == hub_a for p in ps)
+        assert converged(tm, *ps), f"seed {seed}: {[p.holes() for p in ps]}"

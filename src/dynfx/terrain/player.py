@@ -78,7 +78,7 @@ class PlayerConfig:
     terrain_manager_addr: Addr | None = None
     reconcile_interval: float = 60.0
     repair_delay: float = 0.25
-    repair_retry: float = 1.0
+    repair_retry: float = 0.5
     fire_interval: float = 10.0
     auto_fire: bool = False
     max_missiles: int | None = None

@@ -117,3 +117,58 @@ class SimNet:
 
     def run_for(self, seconds: float) -> None:
         self.run(self.now + seconds)
+
+
+class Hub:
+    """The fault-injecting relay (:mod:`dynfx.net.relay`) as a node of the in-memory network:
+    what one member sends to the hub goes to every other member, each copy through the faults.
+    Members send everything to the hub (wrap them with :func:`via`)."""
+
+    def __init__(self, members: list[Addr], faults: FaultSpec) -> None:
+        self.members = members
+        self.faults = FaultInjector(faults)
+        self._held: list[tuple[float, int, bytes, Addr]] = []
+        self._n = 0
+
+    def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
+        for m in self.members:
+            if m != addr:
+                for t in self.faults.schedule(now):
+                    self._n += 1
+                    heapq.heappush(self._held, (t, self._n, data, m))
+
+    def datagrams_to_send(self, now: float) -> list[tuple[bytes, Addr | None]]:
+        out: list[tuple[bytes, Addr | None]] = []
+        while self._held and self._held[0][0] <= now:
+            _, _, data, m = heapq.heappop(self._held)
+            out.append((data, m))
+        return out
+
+    def next_timer(self) -> float | None:
+        return self._held[0][0] if self._held else None
+
+    def handle_timer(self, now: float) -> None:
+        pass
+
+
+class _Via:
+    def __init__(self, engine: Engine, hub: Addr) -> None:
+        self.engine = engine
+        self.hub = hub
+
+    def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
+        self.engine.receive_datagram(data, addr, now)
+
+    def datagrams_to_send(self, now: float) -> list[tuple[bytes, Addr | None]]:
+        return [(d, self.hub) for d, _ in self.engine.datagrams_to_send(now)]
+
+    def next_timer(self) -> float | None:
+        return self.engine.next_timer()
+
+    def handle_timer(self, now: float) -> None:
+        self.engine.handle_timer(now)
+
+
+def via(engine: Engine, hub: Addr) -> Engine:
+    """``engine`` with everything it sends addressed to ``hub`` (its only peer)."""
+    return _Via(engine, hub)

@@ -17,7 +17,7 @@ import io
 import struct
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, BinaryIO
+from typing import IO, Any
 
 PCAP_MAGICS = {
     b"\xd4\xc3\xb2\xa1": ("<", 1e-6),
@@ -199,27 +199,59 @@ def _ipv4_checksum(header: bytes) -> int:
     return ~s & 0xFFFF
 
 
-def frame_for(payload: bytes, src_port: int = DEFAULT_PORT, dst_port: int = DEFAULT_PORT) -> bytes:
-    """Ethernet + IPv4 127.0.0.1 -> 127.0.0.1 + UDP around one datagram."""
+Endpoint = tuple[str, int]
+LOOPBACK = "127.0.0.1"
+
+
+def frame_for(
+    payload: bytes,
+    src_port: int = DEFAULT_PORT,
+    dst_port: int = DEFAULT_PORT,
+    src_ip: str = LOOPBACK,
+    dst_ip: str = LOOPBACK,
+) -> bytes:
+    """Ethernet + IPv4 (127.0.0.1 -> 127.0.0.1 unless told) + UDP around one datagram."""
+    import socket
+
     udp = struct.pack(">HHHH", src_port, dst_port, 8 + len(payload), 0) + payload
     total = 20 + len(udp)
     if total > 0xFFFF:
         raise ValueError(f"a {len(payload)}-byte datagram does not fit one IPv4 packet")
     ip = bytearray(
-        struct.pack(">BBHHHBBH4s4s", 0x45, 0, total, 0, 0, 64, 17, 0, b"\x7f\0\0\1", b"\x7f\0\0\1")
+        struct.pack(
+            ">BBHHHBBH4s4s",
+            0x45,
+            0,
+            total,
+            0,
+            0,
+            64,
+            17,
+            0,
+            socket.inet_aton(src_ip),
+            socket.inet_aton(dst_ip),
+        )  # fmt: skip
     )
     struct.pack_into(">H", ip, 10, _ipv4_checksum(bytes(ip)))
     return bytes(12) + b"\x08\x00" + bytes(ip) + udp
 
 
 def write_pcap(
-    out: BinaryIO, datagrams: Iterable[tuple[float, bytes]], port: int = DEFAULT_PORT
+    out: IO[bytes],
+    datagrams: Iterable[tuple[float, bytes] | tuple[float, bytes, Endpoint, Endpoint]],
+    port: int = DEFAULT_PORT,
 ) -> int:
-    """Write a pcap of (time, payload) datagrams; returns the number of frames written."""
+    """Write a pcap of ``(time, payload)`` or ``(time, payload, source, destination)`` datagrams
+    (the two-field form is loopback, ``port`` to ``port``); returns the number of frames written."""
     out.write(struct.pack("<IHHiIII", 0xA1B2C3D4, 2, 4, 0, 0, 0xFFFF, DLT_EN10MB))
     n = 0
-    for t, payload in datagrams:
-        frame = frame_for(payload, port, port)
+    for item in datagrams:
+        if len(item) == 4:
+            t, payload, src, dst = item
+            frame = frame_for(payload, src[1], dst[1], src[0], dst[0])
+        else:
+            t, payload = item[0], item[1]
+            frame = frame_for(payload, port, port)
         usec_total = round(t * 1e6)
         sec, usec = divmod(usec_total, 1_000_000)
         out.write(struct.pack("<IIII", sec & 0xFFFFFFFF, usec, len(frame), len(frame)))

@@ -51,29 +51,11 @@ class CaptureTap:
 
 def write_pcap(datagrams: list[Datagram], path: Path, epoch: float) -> Path:
     """Write ``datagrams`` as a classic pcap (Ethernet/IPv4/UDP), timestamps from ``epoch``."""
-    import dpkt
+    from dynfx.dis.pcap import write_pcap as write
 
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("wb") as f:
-        writer = dpkt.pcap.Writer(f, linktype=dpkt.pcap.DLT_EN10MB)
-        for d in datagrams:
-            udp = dpkt.udp.UDP(sport=d.src[1], dport=d.dst[1], data=d.payload)
-            udp.ulen = 8 + len(d.payload)
-            ip = dpkt.ip.IP(
-                src=socket.inet_aton(d.src[0]),
-                dst=socket.inet_aton(d.dst[0]),
-                p=dpkt.ip.IP_PROTO_UDP,
-                data=udp,
-                ttl=64,
-            )
-            ip.len = 20 + udp.ulen
-            eth = dpkt.ethernet.Ethernet(
-                src=b"\x02\x00" + socket.inet_aton(d.src[0]),
-                dst=b"\x02\x00" + socket.inet_aton(d.dst[0]),
-                type=dpkt.ethernet.ETH_TYPE_IP,
-                data=ip,
-            )
-            writer.writepkt(bytes(eth), ts=epoch + d.t)
+        write(f, [(epoch + d.t, d.payload, d.src, d.dst) for d in datagrams])
     return path
 
 

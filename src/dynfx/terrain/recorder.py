@@ -18,7 +18,6 @@ from __future__ import annotations
 import fcntl
 import os
 import sqlite3
-import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -238,29 +237,6 @@ def read_log(path: Path) -> Iterator[LoggedPdu]:
         db.close()
 
 
-_PCAP_HEADER = struct.Struct("<IHHiIII")
-_PCAP_RECORD = struct.Struct("<IIII")
-
-
-def _ip_udp(payload: bytes, src: tuple[str, int], dst: tuple[str, int]) -> bytes:
-    """Ethernet + IPv4 + UDP framing (checksum 0 = none) around one datagram."""
-    import socket
-
-    udp = struct.pack(">HHHH", src[1], dst[1], 8 + len(payload), 0) + payload
-    total = 20 + len(udp)
-    ip = struct.pack(
-        ">BBHHHBBH4s4s", 0x45, 0, total, 0, 0x4000, 64, 17, 0,
-        socket.inet_aton(src[0]), socket.inet_aton(dst[0]),
-    )  # fmt: skip
-    words = struct.unpack(">10H", ip)
-    s = sum(words)
-    s = (s & 0xFFFF) + (s >> 16)
-    s = (s & 0xFFFF) + (s >> 16)
-    ip = ip[:10] + struct.pack(">H", ~s & 0xFFFF) + ip[12:]
-    eth = b"\x00\x00\x00\x00\x00\x02" + b"\x00\x00\x00\x00\x00\x01" + b"\x08\x00"
-    return eth + ip + udp
-
-
 def _addr(text: str, port: int) -> tuple[str, int]:
     host, _, p = text.rpartition(":")
     try:
@@ -271,15 +247,14 @@ def _addr(text: str, port: int) -> tuple[str, int]:
 
 def export_pcap(path: Path, out: IO[bytes], *, own: str = "127.0.0.1:3000") -> int:
     """Write the PDU log as a classic pcap (Ethernet/IPv4/UDP, port 3000); returns the count."""
-    out.write(_PCAP_HEADER.pack(0xA1B2C3D4, 2, 4, 0, 0, 65535, 1))
+    from dynfx.dis.pcap import write_pcap
+
     me = _addr(own, 3000)
-    n = 0
-    for p in read_log(path):
-        peer = _addr(p.peer, 3000) if p.peer != "*" else ("255.255.255.255", 3000)
-        src, dst = (peer, me) if p.direction == "in" else (me, peer)
-        frame = _ip_udp(p.data, src, dst)
-        sec = int(p.t)
-        out.write(_PCAP_RECORD.pack(sec, int((p.t - sec) * 1e6), len(frame), len(frame)))
-        out.write(frame)
-        n += 1
-    return n
+
+    def frames() -> Iterator[tuple[float, bytes, tuple[str, int], tuple[str, int]]]:
+        for p in read_log(path):
+            peer = _addr(p.peer, 3000) if p.peer != "*" else ("255.255.255.255", 3000)
+            src, dst = (peer, me) if p.direction == "in" else (me, peer)
+            yield p.t, p.data, src, dst
+
+    return write_pcap(out, frames())

@@ -4,7 +4,7 @@ PYTHON ?= python3.11
 VENV   := .venv
 PY     := $(VENV)/bin/python
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
-SYSPKGS := tshark libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 iproute2
+SYSPKGS := tshark libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 libopengl0 iproute2
 OUT    ?= out/exercise
 
 .PHONY: setup sysdeps venv demo test test-full bench lint typecheck clean
@@ -21,7 +21,11 @@ sysdeps:
 	fi
 
 $(VENV)/.installed: pyproject.toml
-	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON)"; exit 2; }
+	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (Python 3.11 or newer)"; exit 2; }
+	@$(PYTHON) -c 'import ensurepip' 2>/dev/null || { \
+	  echo "installing Debian's venv support for $(PYTHON)"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq \
+	    "$$(basename $(PYTHON))-venv" >/dev/null || DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq python3-venv >/dev/null; }
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[dev]'

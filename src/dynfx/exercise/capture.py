@@ -12,6 +12,7 @@ import socket
 import time
 from pathlib import Path
 
+from dynfx.errors import UserError
 from dynfx.exercise.report import Datagram
 
 
@@ -24,7 +25,14 @@ class CaptureTap:
         self.datagrams: list[Datagram] = []
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-        self.sock.bind(address)
+        try:
+            self.sock.bind(address)
+        except OSError as exc:
+            self.sock.close()
+            raise UserError(
+                f"the capture tap cannot bind {address[0]}:{address[1]} ({exc.strerror}): is another "
+                "exercise running there? Use --address-base to move this one"
+            ) from None
         self.sock.setblocking(False)
 
     def poll(self, timeout: float = 0.0) -> int:

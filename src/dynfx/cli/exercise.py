@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from dynfx.errors import UserError
@@ -180,7 +181,8 @@ def run(args: argparse.Namespace) -> int:
                 stratus_climb_at=0.8 * plan.duration_s,
                 progress=say,
             )
-            ViewerApp(tool, options_from_args(args)).run()
+            options = replace(options_from_args(args), finish_frames=True)  # the report's frame rate
+            ViewerApp(tool, options).run()
             frames = tool.frame_report
             screenshots = tool.screenshots
     finally:

@@ -91,6 +91,15 @@ def plot_frame_times(frames: Sequence[Mapping[str, Any]], path: Path) -> Path | 
         top = [b + v for b, v in zip(bottom, values, strict=True)]
         ax.fill_between(x, bottom, top, step="mid", alpha=0.35, color=colour, label=phase)
         bottom = top
+    shots = [(xi, f["frame_ms"]) for xi, f in zip(x, frames, strict=True) if f.get("screenshot")]
+    if shots:
+        ax.scatter(
+            *zip(*shots, strict=True),
+            marker="v",
+            color="#8172b2",
+            zorder=3,
+            label="screenshot saved",
+        )
     ax.axhline(100.0, color="grey", ls="--", lw=0.8)
     ax.text(x[0], 102.0, "10 frames/s (the thesis's real-time floor)", fontsize=7, color="grey")
     ax.set_xlabel("exercise time (s)" if "wall_s" in frames[0] else "frame")

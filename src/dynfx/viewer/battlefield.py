@@ -139,6 +139,7 @@ class BattlefieldTool(Tool):
         self.frame_report: dict[str, Any] = {}
         self._next_progress = 5.0
         self._grace_until: float | None = None
+        self._shot_frames: set[int] = set()  # frames that saved a screenshot (slow: PNG encoding)
 
     # ----- set-up ---------------------------------------------------------------------------
     def setup(self, app: ViewerApp) -> None:
@@ -325,8 +326,9 @@ class BattlefieldTool(Tool):
 
     def _screenshot(self, caption: str) -> None:
         name = caption.replace(" ", "-") + ".png"
-        self.app.screenshot(self.shots_dir / name)
+        self.app.screenshot(self.shots_dir / name, wait=False)
         self.screenshots[caption] = f"{self.shots_dir.name}/{name}"
+        self._shot_frames.add(self.app.frame)
 
     def sync(self) -> None:
         app = self.app
@@ -424,7 +426,11 @@ class BattlefieldTool(Tool):
     def on_exit(self) -> None:
         stats = self.app.stats
         samples = [
-            {**{k: v for k, v in f.items() if k != "counts"}, "wall_s": w}
+            {
+                **{k: v for k, v in f.items() if k != "counts"},
+                "wall_s": w,
+                "screenshot": f["frame"] in self._shot_frames,
+            }
             for f, w in zip(stats.frames, self.frame_walls, strict=False)
         ]
         gsg = self.app.base.win.getGsg()

@@ -8,6 +8,9 @@ loop and everything the command-line contract promises for every graphical tool:
   ``--keys "K1 K2 ..."`` replays key presses one per frame, ``--stats PATH`` writes per-frame timings.
 - A fixed clock offscreen: each frame advances simulated time by ``1 / --frame-rate`` seconds, so the
   same command gives the same pictures; a windowed run follows the wall clock.
+- Honest timings: offscreen, Mesa only rasterises a frame that something waits for, so when timings
+  are kept (``--stats``, or a tool's report) every frame is finished before the next (``gl-finish``)
+  and "draw" is the real cost of drawing it.
 - The frame phases of the architecture, each timed: network -> input -> simulate -> sync -> draw
   (Panda3D culls and draws in one ``renderFrame`` call in its single-threaded pipeline, so "draw" here is
   cull + draw together).
@@ -23,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import threading
 import time
 from collections import deque
 from collections.abc import Callable
@@ -53,6 +57,12 @@ class ViewerOptions:
     stats: Path | None = None
     frame_rate: float = 30.0
     size: tuple[int, int] = (1280, 720)
+    finish_frames: bool = False  # wait for every frame to be drawn (honest offscreen timings)
+
+    @property
+    def measures(self) -> bool:
+        """Whether frame timings are kept for someone (``--stats`` or a report) and must be real."""
+        return self.stats is not None or self.finish_frames
 
     def __post_init__(self) -> None:
         if self.frames is not None and self.frames < 1:
@@ -202,6 +212,10 @@ def _configure_panda(options: ViewerOptions, title: str) -> None:
     ]
     if options.offscreen:
         lines += ["window-type offscreen", "sync-video false"]
+        if options.measures:
+            # Mesa draws an offscreen frame only when something reads it back or waits for it: a
+            # frame nobody looks at is cleared by the next one undrawn, and its time would be a lie
+            lines.append("gl-finish true")
         if not has_display():
             lines += ["load-display p3headlessgl", "aux-display p3headlessgl"]
     loadPrcFileData("dynfx-viewer", "\n".join(lines))
@@ -242,6 +256,8 @@ class ViewerApp:
         self._overlay_text = ""
         self._last_wall = time.perf_counter()
         self._phase: dict[str, float] = {}
+        self._writers: list[threading.Thread] = []
+        self._failed_writes: list[Path] = []
         self._make_text()
         self._listen_keys()
 
@@ -345,15 +361,43 @@ class ViewerApp:
     def quit(self) -> None:
         self._running = False
 
-    def screenshot(self, path: Path | str) -> Path:
-        """Save the last rendered frame as PNG (parent folders are made)."""
-        from panda3d.core import Filename
+    def screenshot(self, path: Path | str, wait: bool = True) -> Path:
+        """Save the last rendered frame as PNG (parent folders are made).
+
+        ``wait=False`` copies the frame now and encodes the PNG on a background thread, so that a
+        tool photographing a live exercise does not stall its frame; the run waits for every such
+        file before it ends.
+        """
+        from panda3d.core import Filename, PNMImage
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        if not self.base.win.saveScreenshot(Filename.fromOsSpecific(str(path.resolve()))):
-            raise UserError(f"could not write screenshot {path}")
+        tex = self.base.win.getScreenshot()
+        image = PNMImage()
+        if tex is None or not tex.store(image):
+            raise UserError(f"could not read the frame for screenshot {path}")
+        name = Filename.fromOsSpecific(str(path.resolve()))
+
+        def write() -> None:
+            if not image.write(name):
+                self._failed_writes.append(path)
+
+        if wait:
+            write()
+            if self._failed_writes:
+                raise UserError(f"could not write screenshot {path}")
+        else:
+            thread = threading.Thread(target=write, name=f"screenshot {path.name}")
+            thread.start()
+            self._writers.append(thread)
         return path
+
+    def _join_writers(self) -> None:
+        for thread in self._writers:
+            thread.join()
+        self._writers.clear()
+        if self._failed_writes:
+            raise UserError(f"could not write screenshot {self._failed_writes[0]}")
 
     def _frame_task(self, task: Any) -> int:
         from direct.task import Task
@@ -459,6 +503,7 @@ class ViewerApp:
                 tm.step()
             if self.options.screenshot is not None:
                 self.screenshot(self.options.screenshot)
+            self._join_writers()
             if self.options.stats is not None:
                 self.write_stats(self.options.stats)
             self.tool.on_exit()

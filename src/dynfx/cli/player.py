@@ -9,10 +9,13 @@ HELP = "a player: fires missiles one at a time, keeps its terrain in step (Reque
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from dynfx.net.options import add_transport_arguments
+    from dynfx.net.options import (
+        add_grid_view_arguments,
+        add_simulation_address,
+        add_transport_arguments,
+    )
 
-    parser.add_argument("--site", type=int, required=True, help="DIS site ID")
-    parser.add_argument("--host", type=int, required=True, help="DIS host (application) ID")
+    add_simulation_address(parser)
     parser.add_argument(
         "--terrain-manager", required=True, metavar="S:H", help="its simulation address"
     )
@@ -34,24 +37,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--reconcile-interval", type=float, default=60.0, metavar="SECONDS")
     add_transport_arguments(parser)
-    try:
-        from dynfx.viewer.shell import add_viewer_arguments
-
-        add_viewer_arguments(parser)
-    except ImportError:  # pragma: no cover - viewer extra not installed
-        pass
+    add_grid_view_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from dynfx.errors import UserError
-    from dynfx.net.options import check_common, parse_host_key, run_engine, transport_from_args
+    from dynfx.net.options import (
+        check_common,
+        check_simulation_address,
+        parse_host_key,
+        run_engine,
+        transport_from_args,
+    )
     from dynfx.net.udp import UdpTransport, parse_addr
     from dynfx.terrain.player import Player, PlayerConfig
 
     check_common(args)
-    for flag, v in (("--site", args.site), ("--host", args.host)):
-        if not 0 <= v <= 65535:
-            raise UserError(f"{flag} must be 0..65535, got {v}")
+    check_simulation_address(args)
     if not args.fire_interval > 0:
         raise UserError(f"--fire-interval must be > 0 seconds, got {args.fire_interval}")
     if not args.reconcile_interval > 0:

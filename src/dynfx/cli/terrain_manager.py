@@ -10,10 +10,13 @@ HELP = "the terrain manager: owns the terrain state, answers Request ID / Reques
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from dynfx.net.options import add_transport_arguments
+    from dynfx.net.options import (
+        add_grid_view_arguments,
+        add_simulation_address,
+        add_transport_arguments,
+    )
 
-    parser.add_argument("--site", type=int, required=True, help="DIS site ID")
-    parser.add_argument("--host", type=int, required=True, help="DIS host (application) ID")
+    add_simulation_address(parser)
     parser.add_argument(
         "--hosts", type=Path, metavar="FILE", help="host file: 'SITE HOST [ADDR:PORT]' lines"
     )
@@ -26,17 +29,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="announce craters as DIS 7 Point Object State PDUs too (for other simulators)",
     )
     add_transport_arguments(parser)
-    try:
-        from dynfx.viewer.shell import add_viewer_arguments
-
-        add_viewer_arguments(parser)
-    except ImportError:  # pragma: no cover - viewer extra not installed
-        pass
+    add_grid_view_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from dynfx.errors import UserError
-    from dynfx.net.options import check_common, run_engine, transport_from_args
+    from dynfx.net.options import (
+        check_common,
+        check_simulation_address,
+        run_engine,
+        transport_from_args,
+    )
     from dynfx.net.udp import UdpTransport
     from dynfx.terrain.damage import DamageTable
     from dynfx.terrain.hostfile import read_host_file
@@ -44,9 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from dynfx.terrain.recorder import Recorder
 
     check_common(args)
-    for flag, v in (("--site", args.site), ("--host", args.host)):
-        if not 0 <= v <= 65535:
-            raise UserError(f"{flag} must be 0..65535, got {v}")
+    check_simulation_address(args)
     hosts, host_peers = read_host_file(args.hosts) if args.hosts else ([], [])
     tcfg = transport_from_args(args, host_peers)
     damage = DamageTable.load(args.damage) if args.damage else None

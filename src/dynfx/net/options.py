@@ -40,6 +40,27 @@ def add_transport_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_simulation_address(parser: argparse.ArgumentParser) -> None:
+    """``--site`` and ``--host``: the DIS simulation address of a terrain manager or player."""
+    parser.add_argument("--site", type=int, required=True, help="DIS site ID")
+    parser.add_argument("--host", type=int, required=True, help="DIS host (application) ID")
+
+
+def add_grid_view_arguments(parser: argparse.ArgumentParser) -> None:
+    """The viewer shell's options for the 2D grid view, when the viewer extra is installed."""
+    try:
+        from dynfx.viewer.shell import add_viewer_arguments
+    except ImportError:  # pragma: no cover - viewer extra not installed
+        return
+    add_viewer_arguments(parser)
+
+
+def check_simulation_address(args: argparse.Namespace) -> None:
+    for flag, v in (("--site", args.site), ("--host", args.host)):
+        if not 0 <= v <= 65535:
+            raise UserError(f"{flag} must be 0..65535, got {v}")
+
+
 def check_common(args: argparse.Namespace) -> None:
     if not 0 <= args.exercise <= 255:
         raise UserError(f"--exercise must be 0..255, got {args.exercise}")

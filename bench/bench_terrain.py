@@ -31,10 +31,10 @@ from pathlib import Path
 from typing import Any
 
 from dynfx.dis import Detonation, Header, RequestId, decode_datagram, encode_pdu
+from dynfx.netsim.simnet import SimNet
 from dynfx.terrain.frame import Frame
 from dynfx.terrain.manager import ManagerConfig, TerrainManager
 from dynfx.terrain.player import Player, PlayerConfig
-from dynfx.terrain.simnet import SimNet
 
 ETHERNET_BPS = 10e6
 THESIS = {30: 1.5, 60: 2.2}
@@ -182,7 +182,8 @@ def throughput(n: int) -> dict[str, Any]:
             cmd = [
                 sys.executable,
                 "-m",
-                "dynfx.net.relay",
+                "dynfx",
+                "relay",
                 "--listen",
                 f"127.0.0.1:{port}",
                 "--member",

@@ -42,7 +42,8 @@ def _exercise(tmp: Path, addrs: Addrs, procs: Procs, relay: bool) -> None:
             [
                 sys.executable,
                 "-m",
-                "dynfx.net.relay",
+                "dynfx",
+                "relay",
                 "--listen",
                 fmt(hub),
                 "--loss",

@@ -11,8 +11,8 @@ from typing import Any
 import pytest
 
 from dynfx.errors import UserError
-from dynfx.net.faults import FaultInjector, FaultSpec
 from dynfx.net.udp import TransportConfig, UdpTransport, parse_addr
+from dynfx.netsim.faults import FaultInjector, FaultSpec
 
 
 def _recv(t: UdpTransport, timeout: float = 1.0) -> list[tuple[bytes, tuple[str, int]]]:

@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dynfx.dis import CreateModify, Deletion, Detonation, Header, decode_datagram, encode_pdu
-from dynfx.net.faults import FaultSpec
+from dynfx.netsim.faults import FaultSpec
+from dynfx.netsim.simnet import SimNet
 from dynfx.terrain.manager import ManagerConfig, TerrainManager
 from dynfx.terrain.player import Player, PlayerConfig
-from dynfx.terrain.simnet import SimNet
 
 TM_ADDR = ("127.0.0.1", 3000)
 TM = (1, 1)
@@ -395,7 +395,7 @@ def test_reply_id_pages_each_lead_with_the_terrain_manager_and_fit_the_mtu() -> 
 
 
 def test_through_a_relay_hub_dropping_30_duplicating_10_reordering_30_percent() -> None:
-    from dynfx.terrain.simnet import Hub, via
+    from dynfx.netsim.simnet import Hub, via
 
     for seed in range(25 if __import__("os").environ.get("DYNFX_FULL") != "1" else 200):
         net = SimNet()

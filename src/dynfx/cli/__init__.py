@@ -27,6 +27,9 @@ COMMANDS: dict[str, str] = {
     "cloud": "cloud",
     "terrain": "terrain",
     "explodable": "explodable",
+    # hidden: internal processes, not in the help listing
+    "exercise-host": "exercise_host",
+    "relay": "relay",
 }
 
 
@@ -53,9 +56,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         if module is None:
             sub.add_parser(name, help="(not built yet)")
             continue
-        p = sub.add_parser(
-            name, help=getattr(module, "HELP", None), description=getattr(module, "HELP", None)
-        )
+        text = getattr(module, "HELP", None)
+        # a module whose HELP is None is hidden: argparse lists only choices given a help text
+        p = sub.add_parser(name, help=text, description=text) if text else sub.add_parser(name)
         module.add_arguments(p)
         p.set_defaults(_module=module)
     return parser

@@ -1,10 +1,14 @@
-"""``dynfx cloud puffs FILE``: a designed cloud's puff centres and sizes as JSON, for other simulators."""
+"""``dynfx cloud puffs FILE``: a designed cloud's puff centres and sizes as JSON, for other simulators.
+
+``dynfx cloud texture [PATH]`` (hidden, for maintainers) rewrites the generated puff texture, by
+default the PNG the viewers ship (``src/dynfx/viewer/assets/puff.png``)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from dynfx.clouds.cloudfile import load
 from dynfx.clouds.distributions import puff_spacing
@@ -19,9 +23,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     p.add_argument("file", metavar="FILE", help="a cloud file written by the Cloud Modeler")
     p.add_argument("--indent", type=int, default=None, help="pretty-print with this indent")
+    t = sub.add_parser("texture")  # no help text: hidden from the listing
+    t.add_argument("path", type=Path, nargs="?", default=None, metavar="PATH")
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.action == "texture":
+        return _texture(args.path)
     design = load(args.file)
     centres, sizes = design.puffs()
     doc = {
@@ -45,4 +53,15 @@ def run(args: argparse.Namespace) -> int:
     }
     json.dump(doc, sys.stdout, indent=args.indent)
     sys.stdout.write("\n")
+    return 0
+
+
+def _texture(path: Path | None) -> int:
+    from dynfx.clouds.texture import puff_texture, write_png
+
+    if path is None:
+        import dynfx
+
+        path = Path(dynfx.__file__).resolve().parent / "viewer" / "assets" / "puff.png"
+    print(write_png(puff_texture(), path))
     return 0

@@ -152,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         args.offscreen = True
     design, scenario = _clouds(args, plan.seed) if not args.no_view else (None, None)
 
+    from dynfx.cli.exercise_host import load_forms
     from dynfx.exercise.orchestrator import Exercise
 
     def say(text: str) -> None:
@@ -162,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
         f"{len(plan.targets)} targets, {plan.duration_s:.0f} s + {args.settle:.0f} s settle, "
         f"loss {plan.loss:.0%}, out {out}"
     )
-    ex = Exercise(plan, out, settle_s=args.settle, progress=say)
+    ex = Exercise(plan, out, load_forms(plan), settle_s=args.settle, progress=say)
     frames: dict[str, object] = {}
     screenshots: dict[str, str] = {}
     try:
@@ -181,7 +182,9 @@ def run(args: argparse.Namespace) -> int:
                 stratus_climb_at=0.8 * plan.duration_s,
                 progress=say,
             )
-            options = replace(options_from_args(args), finish_frames=True)  # the report's frame rate
+            options = replace(
+                options_from_args(args), finish_frames=True
+            )  # the report's frame rate
             ViewerApp(tool, options).run()
             frames = tool.frame_report
             screenshots = tool.screenshots

@@ -9,7 +9,7 @@ HELP = "a player: fires missiles one at a time, keeps its terrain in step (Reque
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from dynfx.net.options import (
+    from dynfx.cli._common import (
         add_grid_view_arguments,
         add_simulation_address,
         add_transport_arguments,
@@ -41,14 +41,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from dynfx.errors import UserError
-    from dynfx.net.options import (
+    from dynfx.cli._common import (
         check_common,
         check_simulation_address,
         parse_host_key,
         run_engine,
         transport_from_args,
     )
+    from dynfx.errors import UserError
     from dynfx.net.udp import UdpTransport, parse_addr
     from dynfx.terrain.player import Player, PlayerConfig
 

@@ -10,7 +10,7 @@ HELP = "the terrain manager: owns the terrain state, answers Request ID / Reques
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from dynfx.net.options import (
+    from dynfx.cli._common import (
         add_grid_view_arguments,
         add_simulation_address,
         add_transport_arguments,
@@ -33,13 +33,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from dynfx.errors import UserError
-    from dynfx.net.options import (
+    from dynfx.cli._common import (
         check_common,
         check_simulation_address,
         run_engine,
         transport_from_args,
     )
+    from dynfx.errors import UserError
     from dynfx.net.udp import UdpTransport
     from dynfx.terrain.damage import DamageTable
     from dynfx.terrain.hostfile import read_host_file

@@ -3,14 +3,13 @@
 A soft, noisy, round alpha blob: alpha falls off smoothly from the centre to zero at the edge of the
 square (so a clamped texture shows no seams) and is broken up by fractal value noise; the colour is a
 grey noise texture that the renderers blend with the lit material colour (GL_BLEND, see
-:func:`dynfx.clouds.puff.shade`). Run ``python -m dynfx.clouds.texture PATH`` to (re)write the PNG
+:func:`dynfx.clouds.puff.shade`). Run ``dynfx cloud texture [PATH]`` to (re)write the PNG
 committed at ``src/dynfx/viewer/assets/puff.png``.
 """
 
 from __future__ import annotations
 
 import struct
-import sys
 import zlib
 from pathlib import Path
 
@@ -96,19 +95,3 @@ def write_png(image: U8, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(png_bytes(image))
     return path
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    target = (
-        Path(args[0])
-        if args
-        else Path(__file__).resolve().parents[1] / "viewer" / "assets" / "puff.png"
-    )
-    write_png(puff_texture(), target)
-    print(target)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

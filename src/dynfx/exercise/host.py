@@ -1,7 +1,9 @@
 """One exercise host: a terrain player engine, the plan's targets and their explosions, one socket.
 
-Players run it as their own process (``python -m dynfx.exercise.host PLAN --role player --index I``);
-the battlefield view runs the same class in-process and draws what it holds. Data flows one way:
+Players run it as their own process (the hidden subcommand ``dynfx exercise-host PLAN --index I``);
+the battlefield view runs the same class in-process and draws what it holds. The explodable forms
+of the targets come in from the caller (the cli loads the models), so this layer never imports the
+viewer. Data flows one way:
 socket -> fault injection (the exercise's loss, duplication and reordering, applied where a datagram
 arrives, so source addresses stay true for the terrain manager's filter) -> the sans-IO
 :class:`dynfx.terrain.player.Player` engine and :class:`TargetExplosions` -> state the view reads.
@@ -9,29 +11,22 @@ arrives, so source addresses stay true for the terrain manager's filter) -> the 
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
-import signal
-import sys
 import time
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 from dynfx.dis import Decoded, Detonation, decode_datagram
-from dynfx.errors import UserError
 from dynfx.exercise.blasts import TargetExplosions
 from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.targets import Target
 from dynfx.explosions.form import ExplodableForm
-from dynfx.net.faults import FaultInjector, FaultSpec
 from dynfx.net.faulty import FaultyTransport
 from dynfx.net.pump import Pump
 from dynfx.net.udp import TransportConfig, UdpTransport
+from dynfx.netsim.faults import FaultInjector, FaultSpec
+from dynfx.sansio import Addr
 from dynfx.terrain.player import Player, PlayerConfig
 
-Addr = tuple[str, int]
 #: Request ID period of the exercise's players: short, so that a lossy exercise settles in seconds
 RECONCILE_S = 2.0
 
@@ -192,51 +187,3 @@ class ExerciseHost:
                 "reordered": self.faults.reordered,
             },
         }
-
-
-def load_forms(plan: ExercisePlan) -> dict[str, ExplodableForm]:
-    """Each target model converted once to the explodable form (Panda3D loads the file)."""
-    from dynfx.viewer.models import load_explodable
-
-    return {
-        m: load_explodable(m, on_warning=lambda w: None) for m in {t.model for t in plan.targets}
-    }
-
-
-def main(argv: list[str] | None = None) -> int:
-    """A player process of the exercise: runs until SIGTERM, then writes its summary JSON."""
-    p = argparse.ArgumentParser(prog="python -m dynfx.exercise.host")
-    p.add_argument("plan", type=Path)
-    p.add_argument("--index", type=int, required=True)
-    p.add_argument("--summary", type=Path, required=True)
-    args = p.parse_args(argv)
-    try:
-        plan = ExercisePlan.load(args.plan)
-        t0 = float(os.environ.get("DYNFX_EXERCISE_T0", time.time()))
-        host = ExerciseHost(plan, "player", args.index, load_forms(plan), epoch=t0)
-    except UserError as exc:
-        print(f"dynfx exercise host: error: {exc}", file=sys.stderr)
-        return 2
-    stop = False
-
-    def on_term(signum: int, frame: Any) -> None:
-        nonlocal stop
-        stop = True
-
-    signal.signal(signal.SIGTERM, on_term)
-    signal.signal(signal.SIGINT, on_term)
-    try:
-        while not stop:
-            host.pump(0.05)
-            if host.engine.firing and time.time() - t0 >= plan.duration_s:
-                host.engine.firing = False  # the exercise settles: reconciliation only
-    finally:
-        tmp = args.summary.with_suffix(".tmp")
-        tmp.write_text(json.dumps(host.summary(), indent=1))
-        tmp.replace(args.summary)
-        host.close()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

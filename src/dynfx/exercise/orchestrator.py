@@ -18,15 +18,17 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from dynfx.errors import UserError
 from dynfx.exercise.capture import CaptureTap, pdu_type_names, write_pcap
-from dynfx.exercise.host import RECONCILE_S, ExerciseHost, load_forms
+from dynfx.exercise.host import RECONCILE_S, ExerciseHost
 from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.report import traffic_summary, write_report
+from dynfx.explosions.form import ExplodableForm
 
 SETTLE_S = 8.0
 QUIET_S = 3 * RECONCILE_S  # the terrain must be unchanged this long before the exercise ends
@@ -50,6 +52,7 @@ class Exercise:
 
     plan: ExercisePlan
     out: Path
+    forms: Mapping[str, ExplodableForm]  # each target model's explodable form (the cli loads them)
     settle_s: float = SETTLE_S
     progress: Any = None  # callable(str) for progress lines
     processes: list[Process] = field(default_factory=list)
@@ -60,7 +63,6 @@ class Exercise:
         self.plan_path = self.plan.save(self.out / "plan.json")
         self.t0 = time.monotonic()
         self.epoch = time.time()
-        self.forms = load_forms(self.plan)
         self.tap = CaptureTap(self.plan.tap, self.t0)
         self.host = ExerciseHost(
             self.plan, "view", 0, self.forms, clock=self.elapsed, epoch=self.epoch
@@ -121,7 +123,8 @@ class Exercise:
             [
                 sys.executable,
                 "-m",
-                "dynfx.exercise.host",
+                "dynfx",
+                "exercise-host",
                 str(self.plan_path),
                 "--index",
                 str(i),

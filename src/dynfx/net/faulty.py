@@ -11,8 +11,8 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable
 
-from dynfx.net.faults import FaultInjector
 from dynfx.net.udp import Addr, UdpTransport
+from dynfx.netsim.faults import FaultInjector
 
 
 class FaultyTransport:

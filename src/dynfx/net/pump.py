@@ -5,22 +5,8 @@ from __future__ import annotations
 import select
 import time
 from collections.abc import Callable
-from typing import Protocol
 
-Addr = tuple[str, int]
-
-
-class Engine(Protocol):
-    def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None: ...
-    def datagrams_to_send(self, now: float) -> list[tuple[bytes, Addr | None]]: ...
-    def next_timer(self) -> float | None: ...
-    def handle_timer(self, now: float) -> None: ...
-
-
-class Transport(Protocol):
-    def fileno(self) -> int: ...
-    def send(self, data: bytes, dest: Addr | None = None) -> None: ...
-    def receive(self, limit: int = 1024) -> list[tuple[bytes, Addr]]: ...
+from dynfx.sansio import Addr, Engine, Transport
 
 
 class Pump:

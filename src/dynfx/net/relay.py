@@ -5,25 +5,21 @@ Members send to the relay (list it as their only ``--peer``); the relay forwards
 from one member to all the others. Members therefore see the relay's address as every datagram's
 source: run the terrain manager's source-address filter without a configured address behind it.
 
-    python -m dynfx.net.relay --listen 127.0.0.50:4000 --member 127.0.0.1:3000 \
+    dynfx relay --listen 127.0.0.50:4000 --member 127.0.0.1:3000 \
         --member 127.0.0.2:3000 --loss 0.3 --duplicate 0.1 --reorder 0.2 --seed 7
 """
 
 from __future__ import annotations
 
-import argparse
 import heapq
-import json
 import select
-import signal
-import sys
 import time
 from collections.abc import Sequence
 from typing import Any
 
-from dynfx.errors import UserError
-from dynfx.net.faults import FaultInjector, FaultSpec
-from dynfx.net.udp import Addr, TransportConfig, UdpTransport, parse_addr
+from dynfx.net.udp import TransportConfig, UdpTransport
+from dynfx.netsim.faults import FaultInjector, FaultSpec
+from dynfx.sansio import Addr
 
 
 class Relay:
@@ -70,48 +66,3 @@ class Relay:
             "duplicated": f.duplicated,
             "reordered": f.reordered,
         }
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m dynfx.net.relay", description=__doc__.split("\n")[0]
-    )
-    ap.add_argument("--listen", required=True, metavar="ADDR:PORT")
-    ap.add_argument("--member", action="append", default=[], metavar="ADDR:PORT")
-    ap.add_argument("--loss", type=float, default=0.0)
-    ap.add_argument("--duplicate", type=float, default=0.0)
-    ap.add_argument("--reorder", type=float, default=0.0)
-    ap.add_argument("--delay", type=float, default=0.0)
-    ap.add_argument("--jitter", type=float, default=0.0)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--duration", type=float, default=None)
-    ap.add_argument("--stats", metavar="PATH", help="write counters as JSON at exit")
-    args = ap.parse_args(argv)
-    try:
-        spec = FaultSpec(
-            args.loss, args.duplicate, args.reorder, args.delay, args.jitter, seed=args.seed
-        )
-        relay = Relay(
-            parse_addr(args.listen, "--listen"),
-            [parse_addr(m, "--member") for m in args.member],
-            spec,
-        )
-    except (UserError, ValueError) as exc:
-        print(f"relay: error: {exc}", file=sys.stderr)
-        return 2
-    stop = {"flag": False}
-    signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("flag", True))
-    end = None if args.duration is None else time.monotonic() + args.duration
-    try:
-        while not stop["flag"] and (end is None or time.monotonic() < end):
-            relay.poll(0.05)
-    except KeyboardInterrupt:
-        pass
-    if args.stats:
-        with open(args.stats, "w") as fh:
-            json.dump(relay.stats(), fh)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

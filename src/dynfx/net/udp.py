@@ -20,8 +20,8 @@ from collections import deque
 from dataclasses import dataclass
 
 from dynfx.errors import UserError
+from dynfx.sansio import Addr
 
-Addr = tuple[str, int]
 MODES = ("unicast", "broadcast", "multicast")
 RCVBUF = 8 << 20
 ECHO_MEMORY = 512

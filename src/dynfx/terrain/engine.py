@@ -14,11 +14,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dynfx.dis import DecodeError, Header, decode_datagram, encode_pdu
+from dynfx.sansio import Addr, Outgoing
 from dynfx.terrain.frame import Frame
 from dynfx.terrain.wire import dis_timestamp
 
-Addr = tuple[str, int]
-Outgoing = tuple[bytes, Addr | None]  # None: to everyone in the exercise
 BANDWIDTH_WINDOW_S = 5.0
 MAX_EVENTS = 10_000
 

@@ -14,9 +14,9 @@ import socket
 from pathlib import Path
 
 from dynfx.errors import UserError
+from dynfx.sansio import Addr
 
 HostKey = tuple[int, int]
-Addr = tuple[str, int]
 
 
 def read_host_file(path: Path) -> tuple[list[HostKey], list[Addr]]:

@@ -39,8 +39,9 @@ from dynfx.dis import (
     RequestObject,
 )
 from dynfx.dis.point_object import crater_appearance
+from dynfx.sansio import Addr, Outgoing
 from dynfx.terrain.damage import CRATER_RESULTS, IMPACT_RESULTS, DamageTable
-from dynfx.terrain.engine import Addr, EngineBase, Outgoing
+from dynfx.terrain.engine import EngineBase
 from dynfx.terrain.entities import EntityTable
 from dynfx.terrain.frame import Frame
 from dynfx.terrain.matrix import (

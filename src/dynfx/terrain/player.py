@@ -43,7 +43,8 @@ from dynfx.dis import (
     RequestObject,
     SequenceRecord,
 )
-from dynfx.terrain.engine import Addr, EngineBase, Outgoing
+from dynfx.sansio import Addr, Outgoing
+from dynfx.terrain.engine import EngineBase
 from dynfx.terrain.entities import TIMEOUT_S, EntityId, EntityTable
 from dynfx.terrain.frame import Frame, Vec3
 from dynfx.terrain.matrix import HostKey, HostMatrix

@@ -2,7 +2,7 @@
 
 Tests (and in-process exercises) join a terrain manager and players exactly as UDP would: a
 datagram to ``None`` reaches every other node, one to an address reaches that node. Each link
-direction may have its own :class:`dynfx.net.faults.FaultSpec`. Time only moves when :meth:`run`
+direction may have its own :class:`dynfx.netsim.faults.FaultSpec`. Time only moves when :meth:`run`
 moves it, to the next delivery or timer, so a run is exact and reproducible.
 """
 
@@ -10,18 +10,9 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Callable
-from typing import Protocol
 
-from dynfx.net.faults import FaultInjector, FaultSpec
-
-Addr = tuple[str, int]
-
-
-class Engine(Protocol):
-    def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None: ...
-    def datagrams_to_send(self, now: float) -> list[tuple[bytes, Addr | None]]: ...
-    def next_timer(self) -> float | None: ...
-    def handle_timer(self, now: float) -> None: ...
+from dynfx.netsim.faults import FaultInjector, FaultSpec
+from dynfx.sansio import Addr, Engine
 
 
 class SimNet:

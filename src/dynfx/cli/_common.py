@@ -1,5 +1,6 @@
-"""Command-line options every networked dynfx tool shares, and process plumbing for them
-(SIGTERM, atomic JSON dumps). Only the cli layer calls these."""
+"""What the networked subcommands share: their command-line options, and the process plumbing
+around an engine (the stop flag for SIGTERM, atomic JSON dumps, the run loop headless or in the
+grid view). Application layer: it may import every package below it."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from dynfx.errors import UserError
-from dynfx.net.udp import MODES, Addr, TransportConfig, parse_addr
+from dynfx.net.udp import MODES, TransportConfig, parse_addr
+from dynfx.sansio import Addr
 
 
 def add_transport_arguments(parser: argparse.ArgumentParser) -> None:
@@ -115,11 +117,13 @@ def write_json(path: Path, doc: Any) -> None:
 
 
 class StopFlag:
-    """SIGTERM / SIGINT set a flag the loop checks (the dump is written on the way out)."""
+    """The signals (default SIGTERM; SIGINT stays KeyboardInterrupt) set a flag the loop checks,
+    so the dump is written on the way out."""
 
-    def __init__(self) -> None:
+    def __init__(self, *signals: signal.Signals) -> None:
         self.stopped = False
-        signal.signal(signal.SIGTERM, self._set)
+        for s in signals or (signal.SIGTERM,):
+            signal.signal(s, self._set)
 
     def _set(self, *_: Any) -> None:
         self.stopped = True

@@ -2,7 +2,7 @@
 
 :class:`FaultInjector` is sans-IO: given a datagram and the time it arrived it says when each copy
 should leave (none when lost). The relay (:mod:`dynfx.net.relay`) and the in-memory test network
-(:mod:`dynfx.terrain.simnet`) both use it, seeded, so a failing run can be replayed.
+(:mod:`dynfx.netsim.simnet`) both use it, seeded, so a failing run can be replayed.
 """
 
 from __future__ import annotations

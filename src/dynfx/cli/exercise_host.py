@@ -1,0 +1,51 @@
+"""``dynfx exercise-host PLAN --index I --summary PATH`` (hidden): one player process of
+``dynfx exercise``. The orchestrator starts it; it runs until SIGTERM or SIGINT, then writes its
+summary JSON."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import time
+from pathlib import Path
+
+from dynfx.exercise.plan import ExercisePlan
+from dynfx.explosions.form import ExplodableForm
+
+HELP = None  # internal: started by `dynfx exercise`, not by a person
+
+
+def load_forms(plan: ExercisePlan) -> dict[str, ExplodableForm]:
+    """Each target model converted once to the explodable form (Panda3D loads the file)."""
+    from dynfx.viewer.models import load_explodable
+
+    return {
+        m: load_explodable(m, on_warning=lambda w: None) for m in {t.model for t in plan.targets}
+    }
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("plan", type=Path, help="the exercise plan (plan.json)")
+    parser.add_argument("--index", type=int, required=True, help="which player, from 0")
+    parser.add_argument("--summary", type=Path, required=True, help="summary JSON written at exit")
+
+
+def run(args: argparse.Namespace) -> int:
+    from dynfx.cli._common import StopFlag, write_json
+    from dynfx.exercise.host import ExerciseHost
+
+    plan = ExercisePlan.load(args.plan)
+    # the exercise's start on the wall clock, shared by every process for the explosion times
+    t0 = float(os.environ.get("DYNFX_EXERCISE_T0", time.time()))
+    host = ExerciseHost(plan, "player", args.index, load_forms(plan), epoch=t0)
+    stop = StopFlag(signal.SIGTERM, signal.SIGINT)
+    try:
+        while not stop():
+            host.pump(0.05)
+            if host.engine.firing and time.time() - t0 >= plan.duration_s:
+                host.engine.firing = False  # the exercise settles: reconciliation only
+    finally:
+        write_json(args.summary, host.summary())
+        host.close()
+    return 0

@@ -15,13 +15,14 @@ pytest.importorskip("panda3d")
 
 from dynfx.errors import UserError  # noqa: E402
 from dynfx.explosions.form import Binding, _polygon_normals, convert  # noqa: E402
-from dynfx.viewer.models import _format, load_explodable, load_model, load_node  # noqa: E402
+from dynfx.viewer.models import load_explodable, load_model, load_node  # noqa: E402
+from dynfx.viewer.node_geosets import geosets_from_node, read_format  # noqa: E402
 
 
 def panda_triangles(root: Any) -> tuple[np.ndarray, np.ndarray]:
     """Every triangle Panda3D draws under ``root``: (n, 3, 3) positions and (n, 3, 4) colours,
     from ``Geom.decompose()`` then ``make_nonindexed()``, in traversal order, zero-area ones out."""
-    fmt = _format()
+    fmt = read_format()
     tris, cols = [], []
     for gnp in root.findAllMatches("**/+GeomNode"):
         m = np.array([[gnp.getMat(root).getCell(r, c) for c in range(4)] for r in range(4)])
@@ -202,7 +203,6 @@ def _strips_node(coords: np.ndarray, strips: list[list[int]], fan: bool) -> Any:
 def test_random_strips_and_fans_match_decompose(
     case: tuple[int, list[list[int]], bool, int],
 ) -> None:
-    from dynfx.viewer.models import geosets_from_node
 
     nv, strips, fan, seed = case
     coords = np.random.default_rng(seed).uniform(-5, 5, (nv, 3))

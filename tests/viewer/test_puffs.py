@@ -44,7 +44,7 @@ SCRIPT = textwrap.dedent(
         f = PuffField(base.render, 2, form=form)
         centres = np.array([[0, 50, 0], [0, 150, 0], [30, 100, 0], [0, 20, 0]], np.float32)
         f.update(centres, [5, 5, 5, 5], white, Light())
-        data = np.frombuffer(bytes(f._buffer.getRamImage()), np.float32).reshape(-1, 4)[:4]
+        data = f.instances()
         out[form] = {"order": f.order.tolist(), "data": data.tolist(), "count": f.count,
                      "triangles": f.triangle_count, "px": shot()}
         f.update(centres[:1], [5], Material(alpha=0.0), Light())

@@ -1,4 +1,5 @@
-"""The viewer shell: offscreen frames, key replay, fixed clock, screenshots, stats, overlay."""
+"""The viewer shell's frame loop, run offscreen as a tool runs in it: key replay, the fixed clock,
+the frame phases and their stats, the overlay and message line, the screenshot of the last frame."""
 
 from __future__ import annotations
 
@@ -10,8 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from dynfx.errors import UserError
-from dynfx.viewer.shell import ViewerOptions
+pytestmark = pytest.mark.gl
 
 SCRIPT = textwrap.dedent(
     """
@@ -23,7 +23,7 @@ SCRIPT = textwrap.dedent(
         title = "probe"
         stats_key = "q"
         def __init__(self):
-            self.keys, self.times, self.overlay = [], [], []
+            self.keys, self.times, self.overlay, self.messages = [], [], [], []
         def setup(self, app):
             from panda3d.core import CardMaker
             self.app = app
@@ -41,13 +41,16 @@ SCRIPT = textwrap.dedent(
             self.times.append((t, dt))
         def sync(self):
             self.overlay.append(self.app.stats_visible)
+            self.messages.append(self.app.hud.message)
         def hud_lines(self):
             return [f"keys: {len(self.keys)}"]
         def counts(self):
             return {"cards": 1, "triangles": 2}
         def on_exit(self):
             Path(sys.argv[1]).write_text(json.dumps(
-                {"keys": self.keys, "times": self.times, "overlay": self.overlay}))
+                {"keys": self.keys, "times": self.times, "overlay": self.overlay,
+                 "messages": self.messages, "lines": self.app.hud.lines,
+                 "overlay_text": self.app.hud.overlay}))
 
     opts = ViewerOptions(offscreen=True, frames=int(sys.argv[2]), screenshot=Path(sys.argv[3]),
                          keys=tuple(sys.argv[4].split()), stats=Path(sys.argv[5]), frame_rate=20.0,
@@ -85,6 +88,8 @@ def test_offscreen_run_replays_keys_one_per_frame_on_a_fixed_clock(tmp_path: Pat
     assert probe["times"][-1][0] == pytest.approx(0.3)
     # "q" (the probe's stats key) was pressed on frame 4: the overlay is on from then
     assert probe["overlay"] == [False, False, False, True, True, True]
+    text = probe["overlay_text"]
+    assert "frames/s" in text and "cull+draw" in text and "cards: 1" in text
     assert len(stats["frames"]) == 6
     frame = stats["frames"][-1]
     for phase in ("network", "input", "simulate", "sync", "draw"):
@@ -103,31 +108,5 @@ def test_escape_ends_the_run_before_frames_are_done(tmp_path: Path) -> None:
     probe, stats, _ = run_probe(tmp_path, frames=50, keys="m escape")
     assert probe["keys"] == ["m", "escape"]
     assert len(stats["frames"]) == 2
-
-
-@pytest.mark.parametrize(
-    "kwargs, field",
-    [
-        ({"frames": 0}, "--frames"),
-        ({"frame_rate": 0.0}, "--frame-rate"),
-        ({"size": (4, 4)}, "--size"),
-    ],
-)
-def test_bad_options_name_the_flag(kwargs: dict, field: str) -> None:
-    with pytest.raises(UserError, match=field):
-        ViewerOptions(**kwargs)
-
-
-def test_typed_plus_is_one_key_not_shift_and_shift_equals() -> None:
-    from dynfx.viewer.shell import ViewerApp
-
-    app = ViewerApp.__new__(ViewerApp)  # the input handlers only need the pending list
-    app._pending = []
-    for name in ("shift", "shift-=", "lshift"):
-        app._on_button_down(name)
-    app._on_keystroke("+")
-    app._on_button_down("f1")
-    app._on_button_down("shift-f1")
-    app._on_button_down("page_up")
-    app._on_keystroke("A")
-    assert app._pending == ["+", "f1", "shift-f1", "page_up", "a"]
+    assert probe["messages"] == ["hello", "hello"]
+    assert probe["lines"] == "keys: 2"

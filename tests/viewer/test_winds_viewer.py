@@ -186,7 +186,8 @@ def test_offscreen_aerial_run_draws_the_world(tmp_path: Path) -> None:
     assert last["counts"]["clouds"] == 200 and last["counts"]["puffs"] == 1000
     from dynfx.clouds.puff import sprite_puff
 
-    assert last["counts"]["puff triangles"] == 1000 * sprite_puff().triangle_count  # one sprite per puff
+    # one sprite per puff
+    assert last["counts"]["puff triangles"] == 1000 * sprite_puff().triangle_count
     img = np.asarray(Image.open(shot).convert("RGB"), dtype=np.int32)
     assert img.shape == (180, 320, 3)
     # boundaries drawn in yellow, arrows in blue, puffs in white over the green world

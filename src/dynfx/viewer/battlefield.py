@@ -10,9 +10,10 @@ It draws what one passive exercise host holds — nothing of the simulation live
 - targets: their models intact until a Detonation PDU says they were hit, then their fragments in
   the physical motion model (the same fragments every host computes).
 
-A director moves the eye: an overview of the battlefield, a close look at each new crater and each
-explosion, and once a climb into the stratus layer; screenshots of those moments go to the report.
-The exercise is a real network, so this view runs on the wall clock, not the shell's fixed clock.
+A director (:class:`dynfx.viewer.director.Director`, pure, on this view's clock) moves the eye: an
+overview of the battlefield, a close look at each new crater and each explosion, and once a climb
+into the stratus layer; screenshots of those moments go to the report. The exercise is a real
+network, so this view runs on the wall clock (``runtime.elapsed()``), not the shell's fixed clock.
 
 Keys (NPSNET's stratus controls and the usual shell keys): ``c`` stratus layer on/off, ``page_up`` /
 ``page_down`` move the layer 50 m (both boundaries), ``+`` / ``-`` thickness 100 m (split between
@@ -23,8 +24,8 @@ statistics, ``escape`` ends the exercise early.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Hashable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -34,57 +35,59 @@ from dynfx.clouds.atmosphere import (
     BATTLEFIELD_LIMITS,
     Atmosphere,
     LayerHidden,
+    StratusLayer,
     change_thickness,
-    constrain,
     move_layer,
 )
 from dynfx.clouds.cloudfile import CloudDesign
-from dynfx.exercise.host import ExerciseHost
+from dynfx.dis.enums import ObjectType
+from dynfx.exercise.blasts import TargetExplosions
+from dynfx.exercise.plan import ExercisePlan
 from dynfx.terrain.frame import WORLD_SIZE
+from dynfx.terrain.matrix import Record
+from dynfx.terrain.player import Player
+from dynfx.viewer.director import Cue, Director, Scene, Shot, toggle_stratus
 from dynfx.viewer.eye import EyeState, MouseEye
+from dynfx.viewer.fragments import FragmentNode
 from dynfx.viewer.scene import flat_background
 from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.winds.population import CloudState, puff_positions, step
 from dynfx.winds.scenario import Scenario
 
-CRATER_TYPE = 1
-SHOT_DELAY_S = 0.8  # an event is photographed this long after the eye arrives
-GRACE_S = 6.0  # the longest the view stays up after the exercise to photograph queued events
+#: DIS entity kind of a munition (IEEE 1278.1 entity type, first field); dis.enums has no
+#: EntityKind enumeration yet
+MUNITION_KIND = 2
+Vec3 = tuple[float, float, float]
+EntityId = tuple[int, int, int]  # site, application, entity
+ObjectKey = tuple[tuple[int, int], int]  # a destructible entity: (owner site, host), object ID
+
+
+class ViewedHost(Protocol):
+    """What the view reads of its exercise host (:class:`dynfx.exercise.host.ExerciseHost`)."""
+
+    @property
+    def plan(self) -> ExercisePlan: ...
+
+    @property
+    def engine(self) -> Player: ...
+
+    @property
+    def blasts(self) -> TargetExplosions: ...
+
+    def clock(self) -> float: ...
 
 
 class Runtime(Protocol):
     """What the view needs of the running exercise (the orchestrator provides it)."""
 
-    host: ExerciseHost
+    @property
+    def host(self) -> ViewedHost: ...
 
     def elapsed(self) -> float: ...
 
     def tick(self) -> bool:
         """Orchestrator duties (capture, late joiner, end); False when the exercise is over."""
         ...
-
-
-@dataclass(frozen=True)
-class Shot:
-    """The eye's placement: position, and the point it looks at."""
-
-    pos: tuple[float, float, float]
-    look: tuple[float, float, float]
-
-
-def overview(centre: tuple[float, float]) -> Shot:
-    cx, cy = centre
-    return Shot((cx - 1800.0, cy - 3200.0, 260.0), (cx + 300.0, cy + 1500.0, 1150.0))
-
-
-def close_look(
-    p: tuple[float, float, float], distance: float, height: float, bearing: float
-) -> Shot:
-    b = math.radians(bearing)
-    return Shot(
-        (p[0] - distance * math.sin(b), p[1] - distance * math.cos(b), p[2] + height),
-        (p[0], p[1], p[2] + 0.3 * height),
-    )
 
 
 class BattlefieldTool(Tool):
@@ -123,22 +126,17 @@ class BattlefieldTool(Tool):
             if targets
             else (WORLD_SIZE / 2, WORLD_SIZE / 2)
         )
-        self.home = overview(self.centre)
+        self.director = Director(self.centre, stratus_climb_at)
+        self.home = self.director.home
         self.eye = MouseEye(EyeState(pos=self.home.pos, heading=0.0, pitch=-10.0))
-        self._queue: list[tuple[str, Shot, float]] = []  # (caption, shot, seconds)
-        self._current: tuple[str, Shot, float, float] | None = None  # caption, shot, until, shot at
-        self._craters_seen: set[tuple[Any, int]] = set()
-        self._crater_nodes: dict[tuple[Any, int], Any] = {}
-        self._missiles: dict[Any, Any] = {}
-        self._fragments: dict[Any, Any] = {}
+        self._crater_nodes: dict[ObjectKey, Any] = {}
+        self._missiles: dict[EntityId, Any] = {}
+        self._fragments: dict[EntityId, FragmentNode] = {}
         self._last_wall = 0.0
-        self._stratus_climb_at = stratus_climb_at
-        self._climb: float | None = None
         self.progress = progress
         self.frame_walls: list[float] = []
         self.frame_report: dict[str, Any] = {}
         self._next_progress = 5.0
-        self._grace_until: float | None = None
         self._shot_frames: set[int] = set()  # frames that saved a screenshot (slow: PNG encoding)
 
     # ----- set-up ---------------------------------------------------------------------------
@@ -187,8 +185,8 @@ class BattlefieldTool(Tool):
     def _targets(self, app: ViewerApp) -> None:
         from dynfx.viewer.models import load_node
 
-        self.target_nodes: dict[Any, Any] = {}
-        self.target_roots: dict[Any, Any] = {}
+        self.target_nodes: dict[EntityId, Any] = {}
+        self.target_roots: dict[EntityId, Any] = {}
         cache: dict[str, Any] = {}
         for t in self.host.plan.targets:
             if t.model not in cache:
@@ -212,8 +210,7 @@ class BattlefieldTool(Tool):
         s = self.atmosphere.stratus
         try:
             if key == "c":
-                layer = constrain(replace(s, shown=not s.shown), BATTLEFIELD_LIMITS)
-                self._set_layer(layer)
+                self._set_layer(toggle_stratus(s))
             elif key == "page_up":
                 self._set_layer(move_layer(s, 50.0, BATTLEFIELD_LIMITS))
             elif key == "page_down":
@@ -234,7 +231,7 @@ class BattlefieldTool(Tool):
         elif self.mode == "free":
             self.eye.on_key(key)
 
-    def _set_layer(self, layer: Any) -> None:
+    def _set_layer(self, layer: StratusLayer) -> None:
         self.atmosphere = replace(self.atmosphere, stratus=layer)
         self.stratus.update(self.atmosphere)
 
@@ -243,13 +240,8 @@ class BattlefieldTool(Tool):
         if self.runtime.tick():
             return
         # the exercise is over: finish photographing what the director still has queued
-        # (a crater made in the last seconds), for at most GRACE_S more seconds
-        if self._grace_until is None:
-            self._grace_until = self.runtime.elapsed() + GRACE_S
-        pending = [c for c, _, _ in self._queue if c not in self.screenshots]
-        if self._current is not None and self._current[0] not in self.screenshots:
-            pending.append(self._current[0])
-        if not pending or self.runtime.elapsed() >= self._grace_until:
+        # (a crater made in the last seconds), for at most director.GRACE_S more seconds
+        if self.director.finished(self.runtime.elapsed()):
             self.app.quit()
 
     def simulate(self, t: float, dt: float) -> None:
@@ -264,65 +256,34 @@ class BattlefieldTool(Tool):
             )
         if dt_wall > 0:
             self.clouds = step(self.params, self.clouds, dt_wall)
-        self._direct(wall)
+        self._follow(
+            self.director.update(wall, self.app.frame, self.scene(), self.mode == "director")
+        )
         if self.mode == "free":
             self.eye.step(dt_wall, self.app.mouse_xy())
 
-    def _direct(self, wall: float) -> None:
-        """The director: queue a look at each new crater and explosion; photograph the first."""
-        host = self.host
-        for rec in host.engine.matrix.visible():
-            key = (rec.owner, rec.object_id)
-            if key not in self._craters_seen and rec.object_type == CRATER_TYPE:
-                self._craters_seen.add(key)
-                if len(self._craters_seen) <= 3:
-                    self._queue.append(("crater", close_look(rec.location, 60.0, 25.0, 30.0), 2.5))
-        for tid, ex in host.blasts.explosions.items():
-            if tid not in self._fragments:
-                p = ex.target.position
-                self._queue.insert(0, ("explosion", close_look(p, 38.0, 14.0, 200.0), 3.0))
-                self._fragments[tid] = None  # built in sync
-        if (
-            self._stratus_climb_at is not None
-            and wall >= self._stratus_climb_at
-            and self._climb is None
-        ):
-            self._climb = wall
-            if not self.atmosphere.stratus.shown:
-                self.on_key("c")
-            s = self.atmosphere.stratus
-            cx, cy = self.centre
-            self._queue[0:0] = [
-                (
-                    "below the stratus layer",
-                    Shot((cx, cy - 2500.0, 250.0), (cx, cy + 1500.0, s.bottom)),
-                    2.0,
-                ),
-                (
-                    "entering the stratus layer",
-                    Shot((cx, cy - 900.0, s.bottom - 120.0), (cx, cy + 2000.0, s.bottom - 100.0)),
-                    2.0,
-                ),
-            ]
-        if self.mode != "director":
-            return
-        if self._current is not None and wall >= self._current[2]:
-            if self._current[0] == "entering the stratus layer" and self.atmosphere.stratus.shown:
-                self.on_key("c")
-            self._current = None
-            self._place_eye(self.home)
-        if self._current is None and self._queue:
-            caption, shot, seconds = self._queue.pop(0)
-            self._current = (caption, shot, wall + seconds, wall + min(SHOT_DELAY_S, seconds / 2))
-            self._place_eye(shot)
-            self.app.message(caption, seconds)
-        if self._current is not None and wall >= self._current[3]:
-            caption = self._current[0]
-            if caption not in self.screenshots:
-                self._screenshot(caption)
-            self._current = (self._current[0], self._current[1], self._current[2], math.inf)
-        if "clouds" not in self.screenshots and wall > 2.0 and self._current is None:
-            self._screenshot("clouds")
+    def scene(self) -> Scene:
+        """What the director needs of the host now: craters, exploding targets, the stratus."""
+        craters: dict[Hashable, Vec3] = {
+            (rec.owner, rec.object_id): rec.location
+            for rec in self.host.engine.matrix.visible()
+            if rec.object_type == ObjectType.CRATER
+        }
+        explosions: dict[Hashable, Vec3] = {
+            tid: ex.target.position for tid, ex in self.host.blasts.explosions.items()
+        }
+        return Scene(craters, explosions, self.atmosphere.stratus)
+
+    def _follow(self, cue: Cue) -> None:
+        """Do what the director says (the screenshot reads the frame drawn last)."""
+        if cue.stratus is not None:
+            self._set_layer(cue.stratus)
+        if cue.screenshot is not None:
+            self._screenshot(cue.screenshot)
+        if cue.eye is not None:
+            self._place_eye(cue.eye)
+        if cue.message is not None:
+            self.app.message(*cue.message)
 
     def _screenshot(self, caption: str) -> None:
         name = caption.replace(" ", "-") + ".png"
@@ -345,7 +306,7 @@ class BattlefieldTool(Tool):
     def _sync_craters(self) -> None:
         from panda3d.core import NodePath
 
-        visible = {}
+        visible: dict[ObjectKey, Record] = {}
         for rec in self.host.engine.matrix.visible():
             visible[(rec.owner, rec.object_id)] = rec
         for key in list(self._crater_nodes):
@@ -367,9 +328,9 @@ class BattlefieldTool(Tool):
 
         engine = self.host.engine
         now = self.host.clock()
-        seen = set()
+        seen: set[EntityId] = set()
         for eid, pos, kind in engine.entities.positions(now, engine.frame):
-            if kind != 2:  # munitions only: launchers are drawn by nobody (they are far away)
+            if kind != MUNITION_KIND:  # launchers are drawn by nobody (they are far away)
                 continue
             seen.add(eid)
             node = self._missiles.get(eid)
@@ -385,8 +346,6 @@ class BattlefieldTool(Tool):
                 self._missiles.pop(eid).removeNode()
 
     def _sync_explosions(self) -> None:
-        from dynfx.viewer.fragments import FragmentNode
-
         for tid, ex in self.host.blasts.explosions.items():
             node = self._fragments.get(tid)
             if node is None:
@@ -406,7 +365,7 @@ class BattlefieldTool(Tool):
         )
         return [
             f"dynfx exercise   t = {self.runtime.elapsed():5.1f} s   view: {self.mode} (1/2/3)",
-            f"objects {sum(1 for _ in e.matrix.visible())}   craters seen {len(self._craters_seen)}"
+            f"objects {sum(1 for _ in e.matrix.visible())}   craters seen {self.director.craters_seen}"
             f"   missiles {len(self._missiles)}   explosions {len(self.host.blasts.explosions)}",
             f"PDUs in {sum(stats.pdus_in.values())}   out {sum(stats.pdus_out.values())}"
             f"   dropped {sum(stats.drops.values())}",
@@ -414,7 +373,7 @@ class BattlefieldTool(Tool):
         ]
 
     def counts(self) -> dict[str, int]:
-        frag_tris = sum(n.triangles for n in self._fragments.values() if n is not None)
+        frag_tris = sum(n.triangles for n in self._fragments.values())
         return {
             "puffs": self.puffs.count,
             "puff triangles": self.puffs.triangle_count,
@@ -433,9 +392,8 @@ class BattlefieldTool(Tool):
             }
             for f, w in zip(stats.frames, self.frame_walls, strict=False)
         ]
-        gsg = self.app.base.win.getGsg()
         self.frame_report = {
-            "renderer": f"{gsg.getDriverRenderer()} {gsg.getDriverVersion()}" if gsg else None,
+            "renderer": self.app.renderer(),
             "size": list(self.app.options.size),
             "summary": stats.summary(),
             "samples": samples,
@@ -485,7 +443,7 @@ def _disc(
 
 
 def _crater_geom(object_type: int) -> Any:
-    if object_type == CRATER_TYPE:
+    if object_type == ObjectType.CRATER:
         return _disc("crater", (0.16, 0.12, 0.08, 1.0), (0.42, 0.36, 0.26, 1.0), 24)
     return _disc("object", (0.5, 0.5, 0.52, 1.0), (0.6, 0.6, 0.6, 1.0), 4)
 
@@ -505,4 +463,4 @@ def _missile_geom() -> Any:
     return segs.create()
 
 
-__all__ = ["BattlefieldTool", "Runtime", "Shot", "close_look", "overview"]
+__all__ = ["BattlefieldTool", "Runtime", "ViewedHost"]

@@ -331,6 +331,11 @@ class PuffField:
         self.count = n
         self.nodepath.setInstanceCount(n)
 
+    def instances(self) -> npt.NDArray[np.float32]:
+        """What the instance buffer holds now: (count, 4) centre and radius, far puffs first."""
+        ram = np.frombuffer(bytes(self._buffer.getRamImage()), np.float32).reshape(-1, 4)
+        return ram[: self.count].copy()
+
     def remove(self) -> None:
         self.nodepath.removeNode()
 

@@ -236,7 +236,7 @@ def _tri_area_vectors(pts: np.ndarray, tris: list[tuple[int, int, int]]) -> np.n
 
 
 def test_ear_clipping_a_concave_polygon() -> None:
-    from dynfx.explosions.form import triangulate_polygon
+    from dynfx.explosions.geometry import triangulate_polygon
 
     ell = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], float)
     tris = triangulate_polygon(ell)
@@ -255,7 +255,7 @@ def test_ear_clipping_a_concave_polygon() -> None:
 def test_ear_clipping_star_polygons_in_any_plane(
     radii: list[float], yaw: float, tilt: float
 ) -> None:
-    from dynfx.explosions.form import triangulate_polygon
+    from dynfx.explosions.geometry import triangulate_polygon
 
     k = len(radii)
     ang = np.arange(k) * 2 * np.pi / k
@@ -275,7 +275,7 @@ def test_ear_clipping_star_polygons_in_any_plane(
 
 
 def test_transform_points_and_compose_match_matrix_products() -> None:
-    from dynfx.explosions.form import compose, transform_points
+    from dynfx.explosions.geometry import compose, transform_points
 
     rng = np.random.default_rng(3)
     a, b = rng.normal(size=(4, 4)), rng.normal(size=(4, 4))

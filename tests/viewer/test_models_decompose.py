@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 pytest.importorskip("panda3d")
 
 from dynfx.errors import UserError  # noqa: E402
-from dynfx.explosions.form import Binding, _polygon_normals, convert  # noqa: E402
+from dynfx.explosions.form import Binding, convert  # noqa: E402
+from dynfx.explosions.geometry import polygon_normals  # noqa: E402
 from dynfx.viewer.models import load_explodable, load_model, load_node  # noqa: E402
 from dynfx.viewer.node_geosets import geosets_from_node, read_format  # noqa: E402
 
@@ -44,7 +45,7 @@ def panda_triangles(root: Any) -> tuple[np.ndarray, np.ndarray]:
                 cols.append(rows[:, 6:10].reshape(-1, 3, 4))
     t = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
     c = np.concatenate(cols) if cols else np.zeros((0, 3, 4))
-    _, ok = _polygon_normals(t)
+    _, ok = polygon_normals(t)
     return t[ok], c[ok]
 
 

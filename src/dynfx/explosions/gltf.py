@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dynfx.explosions.form import Binding, GeoSet, Primitive, compose, transform_points
+from dynfx.explosions.form import Binding, GeoSet, Primitive
+from dynfx.explosions.geometry import compose, transform_points
 
 _COMPONENT = {
     5120: np.int8,

@@ -31,7 +31,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from dynfx.explosions.form import ExplodableForm, corner_mean
+from dynfx.explosions.form import ExplodableForm
+from dynfx.explosions.geometry import corner_mean
 from dynfx.explosions.pose import (
     align,
     dot3,

@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from dynfx.errors import UserError
-from dynfx.explosions.form import Binding, GeoSet, Primitive, triangulate_polygon
+from dynfx.explosions.form import Binding, GeoSet, Primitive
+from dynfx.explosions.geometry import triangulate_polygon
 from dynfx.viewer.model_messages import NOT_A_MODEL, add_once, missing_texture
 
 #: sources whose polygons Panda3D's egg library can read before they are triangulated
@@ -125,7 +126,7 @@ def _flat_convex_quads(q: np.ndarray) -> np.ndarray:
 
 def _triangulate(verts: list[Any]) -> list[list[Any]]:
     """Triangles (lists of EggVertex) of a polygon that is not a flat convex quad, by ear
-    clipping (:func:`dynfx.explosions.form.triangulate_polygon`): concave polygons too."""
+    clipping (:func:`dynfx.explosions.geometry.triangulate_polygon`): concave polygons too."""
     pos = np.array([list(v.getPos3()) for v in verts], dtype=np.float64)
     return [[verts[a], verts[b], verts[c]] for a, b, c in triangulate_polygon(pos)]
 

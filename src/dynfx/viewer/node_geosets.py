@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from dynfx.explosions.form import Binding, GeoSet, Primitive, transform_points
+from dynfx.explosions.form import Binding, GeoSet, Primitive
+from dynfx.explosions.geometry import transform_points
 
 _PRIMITIVES = {
     "GeomTriangles": Primitive.TRIANGLES,

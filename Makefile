@@ -48,7 +48,7 @@ lint: setup
 	$(VENV)/bin/ruff format --check src tests bench
 
 typecheck: setup
-	$(VENV)/bin/mypy --strict src/dynfx/dis src/dynfx/clouds src/dynfx/winds src/dynfx/terrain src/dynfx/explosions src/dynfx/net src/dynfx/exercise
+	$(VENV)/bin/mypy --strict src/dynfx
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -276,3 +276,32 @@ def test_decode_port_filter(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     rc, objs, err = decode(capsys, str(p))  # every UDP payload: the noise is a decode error
     assert len(objs) == 1 and "protocol version 0 is not DIS 4-7" in err
     assert main(["pdu", "decode", "--port", "70000", str(p)]) == 2
+
+
+def test_help_lists_the_actions(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv, needles in (
+        (["pdu"], ("decode", "encode", "dissector")),
+        (["pdu", "decode"], ("--input {auto,pcap,raw,hex}", "--keep-malformed", "--strict")),
+        (["pdu", "encode"], ("--format {raw,hex,pcap}", "-o PATH")),
+    ):
+        with pytest.raises(SystemExit) as exc:
+            main([*argv, "--help"])
+        assert exc.value.code == 0
+        out = capsys.readouterr().out
+        assert out.startswith(f"usage: dynfx {' '.join(argv)}")
+        for n in needles:
+            assert n in out, (argv, n)
+
+
+def test_pdu_needs_an_action_and_a_known_input_kind(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    for argv, needle in (
+        (["pdu"], "ACTION"),
+        (["pdu", "decode", "--input", "bogus", str(tmp_path / "x")], "--input"),
+    ):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert needle in err.strip().splitlines()[-1] and "Traceback" not in err

@@ -114,28 +114,3 @@ def test_exercise_with_30_percent_loss_still_converges(tmp_path: Path) -> None:
     assert lost > 0, "the receivers really dropped datagrams"
     assert doc["verdict"]["terrain identical on every host"], doc["terrain"]
     assert doc["verdict"]["late joiner converged"], doc["late_joiner"]
-
-
-def test_bad_flags_give_one_line_and_exit_2(tmp_path: Path) -> None:
-    for argv, needle in (
-        (["--players", "0"], "--players"),
-        (["--cloud-file", str(tmp_path / "missing.json")], "--cloud-file"),
-        (["--address-base", "10.1.2.3"], "127.0.0.0/8"),
-    ):
-        r = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "dynfx",
-                "exercise",
-                "--no-view",
-                "--out",
-                str(tmp_path / "x"),
-                *argv,
-            ],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-        assert r.returncode == 2, (argv, r.stderr)
-        assert needle in r.stderr and "Traceback" not in r.stderr

@@ -79,11 +79,20 @@ def test_report_files_and_page(tmp_path: Path) -> None:
         ({"duration_s": 0.0}, "--duration"),
         ({"address_base": "10.0.0.1"}, "127.0.0.0/8"),
         ({"address_base": "nonsense"}, "--address-base"),
+        ({"fire_interval_s": 0.0}, "--fire-interval"),
+        ({"late_join_s": -1.0}, "--late-join"),
     ],
 )
 def test_plan_refuses_bad_settings(kwargs: dict, flag: str) -> None:
     with pytest.raises(UserError, match=flag):
         ExercisePlan(**kwargs)
+
+
+def test_a_plan_file_with_bad_settings_names_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps({"players": 0}))
+    with pytest.raises(UserError, match=r"plan\.json: not a dynfx exercise plan \(--players"):
+        ExercisePlan.load(path)
 
 
 def test_plan_addresses_round_trip_and_stay_distinct(tmp_path: Path) -> None:
@@ -123,6 +132,7 @@ def test_target_model_is_plated_boxes_facing_outwards(tmp_path: Path) -> None:
 
 def test_same_detonation_same_fragments_on_two_hosts() -> None:
     from dynfx.dis import Detonation
+    from dynfx.dis.enums import DetonationResult
     from dynfx.exercise.blasts import TargetExplosions
     from dynfx.explosions.form import GeoSet, Primitive, convert
     from dynfx.terrain.frame import Frame
@@ -155,7 +165,7 @@ def test_same_detonation_same_fragments_on_two_hosts() -> None:
         munition_id=(1, 2, 5),
         event_id=(1, 2, 9),
         location=frame.point_to_ecef((500.3, 600.2, 0.5)),
-        detonation_result=1,
+        detonation_result=DetonationResult.ENTITY_IMPACT,
     )
     a = TargetExplosions((target,), {"cube": form}, frame=frame)
     b = TargetExplosions((target,), {"cube": form}, frame=Frame())
@@ -168,7 +178,15 @@ def test_same_detonation_same_fragments_on_two_hosts() -> None:
     ec = other.observe(replace(det, event_id=(1, 2, 10)), now=0.0)
     assert ec is not None and ec.digest != ea.digest, "the event ID seeds the fragments"
     miss = TargetExplosions((target,), {"cube": form}, frame=frame)
-    assert miss.observe(replace(det, detonation_result=3), now=0.0) is None
+    assert (
+        miss.observe(replace(det, detonation_result=DetonationResult.GROUND_IMPACT), now=0.0)
+        is None
+    )
+    near = TargetExplosions((target,), {"cube": form}, frame=frame)
+    proximate = DetonationResult.ENTITY_PROXIMATE_DETONATION
+    en = near.observe(replace(det, detonation_result=proximate), now=0.0)
+    assert en is not None and en.digest == ea.digest, "a proximate detonation explodes it too"
+    assert near.digests() == {"1:100:1": ea.digest}
     assert miss.observe(replace(det, target_entity_id=(1, 100, 2)), now=0.0) is None
     a.advance(3.0 + 1.0)
     assert a.explosions[(1, 100, 1)].state.step == 120

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from dynfx.clouds.cloudfile import load
 from dynfx.clouds.distributions import puff_spacing
+from dynfx.errors import UserError
 
 HELP = "a designed cloud's puff centres and sizes as JSON (cloud puffs FILE)"
 
@@ -63,5 +64,11 @@ def _texture(path: Path | None) -> int:
         import dynfx
 
         path = Path(dynfx.__file__).resolve().parent / "viewer" / "assets" / "puff.png"
-    print(write_png(puff_texture(), path))
+    if path.is_dir():
+        raise UserError(f"{path}: is a folder, expected a PNG file name")
+    try:
+        written = write_png(puff_texture(), path)
+    except OSError as exc:
+        raise UserError(f"{path}: cannot write ({exc.strerror})") from None
+    print(written)
     return 0

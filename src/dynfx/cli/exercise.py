@@ -7,8 +7,13 @@ import argparse
 import sys
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from dynfx.errors import UserError
+
+if TYPE_CHECKING:
+    from dynfx.clouds.cloudfile import CloudDesign
+    from dynfx.winds.scenario import Scenario
 
 HELP = "run the networked battlefield: a terrain manager, N players and the 3D view; write a report"
 
@@ -115,20 +120,27 @@ def run(args: argparse.Namespace) -> int:
     from dynfx.viewer.shell import has_display
 
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    if args.models:
-        for m in args.models:
-            if not m.is_file():
-                raise UserError(f"--models: {m} does not exist")
-        models = [str(m.resolve()) for m in args.models]
-    else:
-        models = [str(write_target_model(out / "models" / "target.egg").resolve())]
+    # every flag is checked before anything is written
     if args.targets < 0:
         raise UserError(f"--targets must be 0 or more, got {args.targets}")
+    for m in args.models or ():
+        if not m.is_file():
+            raise UserError(f"--models: {m} does not exist")
     for name in ("cloud_file", "wind"):
         p = getattr(args, name)
         if p is not None and not p.is_file():
             raise UserError(f"--{name.replace('_', '-')}: {p} does not exist")
+    if not args.settle >= 0:
+        raise UserError(f"--settle must be >= 0 seconds, got {args.settle:g}")
+    if args.late_join is not None and not 0 <= args.late_join < args.duration + args.settle:
+        raise UserError(
+            f"--late-join must be 0..{args.duration + args.settle:g} seconds (before the "
+            f"exercise ends), got {args.late_join:g}"
+        )
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: is a file, expected a folder")
+    default_model = out / "models" / "target.egg"  # written once the plan is known to be good
+    models = [str(m.resolve()) for m in args.models or [default_model]]
     plan = ExercisePlan(
         players=args.players,
         duration_s=args.duration,
@@ -147,6 +159,12 @@ def run(args: argparse.Namespace) -> int:
         ),
         out_dir=str(out),
     )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        if not args.models:
+            write_target_model(default_model)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot write there ({exc.strerror})") from None
     if not args.no_view and not args.offscreen and not has_display():
         print("dynfx exercise: no display found, rendering offscreen", file=sys.stderr)
         args.offscreen = True
@@ -203,7 +221,7 @@ def run(args: argparse.Namespace) -> int:
     return 0 if all(verdict.values()) else 1
 
 
-def default_cloud() -> object:
+def default_cloud() -> CloudDesign:
     """The exercise's cloud when no file is given: 40 puffs of 60 m, normal at depth 3 — under the
     wind simulator's 50-puff rule that is 50 such clouds, 2000 puffs (the thesis's third scene)."""
     from dynfx.clouds.cloudfile import CloudDesign
@@ -212,7 +230,7 @@ def default_cloud() -> object:
     return CloudDesign(puff_count=40, scale=60.0).with_distribution(Distribution.NORMAL, depth=3)
 
 
-def _clouds(args: argparse.Namespace, seed: int) -> tuple[object, object]:
+def _clouds(args: argparse.Namespace, seed: int) -> tuple[CloudDesign, Scenario]:
     from dynfx.clouds.cloudfile import load
     from dynfx.winds.scenario import make_scenario
 

@@ -10,6 +10,7 @@ import signal
 import time
 from pathlib import Path
 
+from dynfx.errors import UserError
 from dynfx.exercise.plan import ExercisePlan
 from dynfx.explosions.form import ExplodableForm
 
@@ -35,7 +36,13 @@ def run(args: argparse.Namespace) -> int:
     from dynfx.cli._common import StopFlag, write_json
     from dynfx.exercise.host import ExerciseHost
 
+    if not args.summary.parent.is_dir():
+        raise UserError(f"--summary {args.summary}: folder {args.summary.parent} does not exist")
     plan = ExercisePlan.load(args.plan)
+    if not 0 <= args.index < plan.players:
+        raise UserError(
+            f"--index must be 0..{plan.players - 1} (the plan's players), got {args.index}"
+        )
     # the exercise's start on the wall clock, shared by every process for the explosion times
     t0 = float(os.environ.get("DYNFX_EXERCISE_T0", time.time()))
     host = ExerciseHost(plan, "player", args.index, load_forms(plan), epoch=t0)

@@ -34,6 +34,20 @@ def run(args: argparse.Namespace) -> int:
     from dynfx.net.udp import parse_addr
     from dynfx.netsim.faults import FaultSpec
 
+    for flag, v in (
+        ("--loss", args.loss),
+        ("--duplicate", args.duplicate),
+        ("--reorder", args.reorder),
+    ):
+        if not 0.0 <= v <= 1.0:
+            raise UserError(f"{flag} must be a probability 0..1, got {v:g}")
+    for flag, v in (("--delay", args.delay), ("--jitter", args.jitter)):
+        if not v >= 0.0:
+            raise UserError(f"{flag} must be >= 0 seconds, got {v:g}")
+    if args.duration is not None and not args.duration >= 0.0:
+        raise UserError(f"--duration must be >= 0 seconds, got {args.duration:g}")
+    if args.stats is not None and not args.stats.parent.is_dir():
+        raise UserError(f"--stats {args.stats}: folder {args.stats.parent} does not exist")
     try:
         spec = FaultSpec(
             args.loss, args.duplicate, args.reorder, args.delay, args.jitter, seed=args.seed

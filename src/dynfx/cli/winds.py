@@ -11,8 +11,13 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from dynfx.errors import UserError
+
+if TYPE_CHECKING:
+    from dynfx.clouds.cloudfile import CloudDesign
+    from dynfx.winds.scenario import Scenario
 
 HELP = (
     "clouds of a cloud file drift through the wind world (thesis's ten cells or a NetCDF/GRIB file)"
@@ -114,7 +119,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_viewer_arguments(parser)
 
 
-def build_scenario(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+def build_scenario(args: argparse.Namespace) -> tuple[CloudDesign, Scenario]:
     """The cloud file, the wind field and the initial population the arguments ask for."""
     from dynfx.clouds import cloudfile
     from dynfx.winds.scenario import make_scenario

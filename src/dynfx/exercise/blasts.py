@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dynfx.dis import Detonation
+from dynfx.dis.enums import DetonationResult
 from dynfx.exercise.targets import Target
 from dynfx.explosions.form import ExplodableForm
 from dynfx.explosions.physical import (
@@ -33,7 +34,10 @@ from dynfx.terrain.frame import Frame
 
 #: Seconds after its detonation at which each host digests an explosion's fragments.
 CHECK_S = 2.0
-ENTITY_HIT_RESULTS = (1, 2)  # entity impact, entity proximate detonation
+#: The detonation results that hit the target entity the PDU names.
+ENTITY_HIT_RESULTS = frozenset(
+    {DetonationResult.ENTITY_IMPACT, DetonationResult.ENTITY_PROXIMATE_DETONATION}
+)
 
 
 @dataclass
@@ -80,7 +84,8 @@ class TargetExplosions:
         """Start the explosion a Detonation PDU asks for (once per target); returns it, or None."""
         if pdu.detonation_result not in ENTITY_HIT_RESULTS:
             return None
-        tid = tuple(pdu.target_entity_id)
+        e = pdu.target_entity_id
+        tid = (int(e[0]), int(e[1]), int(e[2]))
         target = next((t for t in self.targets if t.entity == tid), None)
         if target is None or tid in self.explosions:
             self.ignored += target is None
@@ -99,7 +104,7 @@ class TargetExplosions:
             state=state0,
             digest=fragments_digest(check),
         )
-        self.explosions[tid] = ex  # type: ignore[index]
+        self.explosions[tid] = ex
         return ex
 
     def advance(self, now: float) -> None:

@@ -28,6 +28,7 @@ from dynfx.exercise.capture import CaptureTap, pdu_type_names, write_pcap
 from dynfx.exercise.host import RECONCILE_S, ExerciseHost
 from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.report import traffic_summary, write_report
+from dynfx.exercise.verdict import Gathered, report_doc
 from dynfx.explosions.form import ExplodableForm
 
 SETTLE_S = 8.0
@@ -216,133 +217,26 @@ class Exercise:
         self.tap.close()
 
     def report(self, frames: dict[str, Any], screenshots: dict[str, str]) -> dict[str, Any]:
-        """Collect every host's summary and the capture; write the report, pcap and plots."""
-        hosts: list[dict[str, Any]] = []
-        dump = _read_json(self.out / "hosts" / "terrain-manager.json")  # --dump-matrix
-        tm = _last_json_line(self.processes[0].log) or {}  # its one-line summary at exit
-        tm_digest = dump.get("digest") if dump else None
-        records = [r for h in (dump or {}).get("hosts", []) for r in h.get("records", [])]
-        craters = sum(1 for r in records if r.get("object_type") == 1 and r.get("appearance") != 0)
-        hosts.append(
-            {
-                "name": "terrain-manager",
-                "address": "{}:{}".format(*self.plan.terrain_manager),
-                "objects": sum(1 for r in records if r.get("appearance") != 0),
-                "records": len(records),
-                "terrain_digest": tm_digest or "",
-                "pdus_sent": _total(tm, "pdus_out"),
-                "pdus_received": _total(tm, "pdus_in"),
-                "stats": tm.get("stats", {}),
-            }
+        """Collect every host's summary and the capture; write the report, pcap and plots.
+
+        The verdicts and the document come from :func:`dynfx.exercise.verdict.report_doc`."""
+        gathered = Gathered(
+            tm_dump=_read_json(self.out / "hosts" / "terrain-manager.json"),  # --dump-matrix
+            tm_summary=_last_json_line(self.processes[0].log),  # its one-line summary at exit
+            tm_address="{}:{}".format(*self.plan.terrain_manager),
+            players=[(p.name, _read_json(p.summary)) for p in self.processes[1:]],
+            view=self.host.summary(),
+            t0=self.t0,
+            ended_at=self.ended_at or self.elapsed(),
         )
-        for p in self.processes[1:]:
-            s = _read_json(p.summary)
-            if s is None:
-                hosts.append({"name": p.name, "terrain_digest": "", "missing": True})
-            else:
-                hosts.append(s)
-        view = self.host.summary()
-        hosts.append(view)
         datagrams = self.tap.datagrams
         write_pcap(datagrams, self.out / "traffic.pcap", self.epoch)
         traffic = traffic_summary(
             datagrams, self.elapsed(), [pdu_type_names(d.payload) for d in datagrams]
         )
-        digests = {h["name"]: h.get("terrain_digest", "") for h in hosts}
-        identical = bool(tm_digest) and all(d == tm_digest for d in digests.values())
-        # Detonations are events: compare the explosions every host had time to hear, i.e. those
-        # that happened before the last second of the run (a missile launched just before firing
-        # stopped may land while the processes are being stopped)
-        cutoff = (self.ended_at or self.elapsed()) - 1.0
-        first_seen: dict[str, float] = {}
-        for h in hosts:
-            for tid, at in (h.get("explosion_times") or {}).items():
-                first_seen[tid] = min(at, first_seen.get(tid, at))
-        compared = {tid for tid, at in first_seen.items() if at < cutoff}
-        explosion_digests: dict[str, set[str]] = {}
-        for h in hosts:
-            for tid, dg in (h.get("explosion_digests") or {}).items():
-                if tid in compared:
-                    explosion_digests.setdefault(tid, set()).add(dg)
-        explosions_identical = all(len(v) == 1 for v in explosion_digests.values())
-        # a late joiner cannot have seen what exploded before it joined (Detonation PDUs are events,
-        # not terrain state): every host that was there from the start must have seen every one
-        from_start = [
-            h
-            for h in hosts
-            if h["name"] != "terrain-manager" and not h.get("late") and not h.get("missing")
-        ]
-        every_host_saw_all = all(
-            compared <= set(h.get("explosion_digests") or {}) for h in from_start
-        )
-        late = next((h for h in hosts if h.get("late")), None)
-        late_info: dict[str, Any] = {}
-        if late is not None:
-            # players' clocks are the system's monotonic clock; the report counts from the start
-            joined = late.get("joined_at")
-            catch = late.get("catch_up") or {}
-            late_info = {
-                "host": late["name"],
-                "joined_at_s": None if joined is None else round(joined - self.t0, 3),
-                "reconciliation_time_s": catch.get("seconds"),
-                "request_id_sent_to_catch_up": catch.get("request_id_sent"),
-                "request_object_sent_to_catch_up": catch.get("request_object_sent"),
-                "reply_object_pdus_to_catch_up": catch.get("reply_object_pdus_received"),
-                "reconciliations_during_run": len(late.get("reconciled_at", [])),
-                "converged": bool(tm_digest) and late.get("terrain_digest") == tm_digest,
-            }
-        doc: dict[str, Any] = {
-            "exercise": {
-                "players": self.plan.players,
-                "duration_s": self.plan.duration_s,
-                "settle_s": self.settle_s,
-                "seed": self.plan.seed,
-                "transport": self.plan.transport,
-                "loss": self.plan.loss,
-                "duplication": self.plan.duplication,
-                "reorder": self.plan.reorder,
-                "late_join_at_s": self.plan.late_join_at,
-                "targets": len(self.plan.targets),
-                "cloud_file": self.plan.cloud_file or "(default cloud)",
-                "wind": self.plan.wind_file or "thesis cells",
-            },
-            "verdict": {
-                "terrain identical on every host": identical,
-                "late joiner converged": bool(late_info.get("converged")),
-                "craters made": craters > 0,
-                "targets exploded": len(explosion_digests) > 0,
-                "explosion fragments identical on every host": explosions_identical
-                # with loss a host may miss a Detonation PDU (events are not repaired): then only
-                # the hosts that heard it are compared
-                and (every_host_saw_all or self.plan.loss > 0),
-            },
-            "terrain": {"manager_digest": tm_digest, "digests": digests, "craters": craters},
-            "explosions": {k: sorted(v) for k, v in explosion_digests.items()},
-            "explosions_missed": {
-                h["name"]: sorted(compared - set(h.get("explosion_digests") or {}))
-                for h in from_start
-                if compared - set(h.get("explosion_digests") or {})
-            },
-            "hosts": hosts,
-            "traffic": traffic,
-            "late_joiner": late_info,
-            "frames": frames,
-            "screenshots": screenshots,
-            "files": {
-                "pcap": "traffic.pcap",
-                "recorder": "terrain.sqlite",
-                "plan": "plan.json",
-            },
-        }
+        doc = report_doc(self.plan, self.settle_s, gathered, traffic, frames, screenshots)
         write_report(doc, self.out)
         return doc
-
-
-def _total(d: dict[str, Any] | None, key: str) -> int | str:
-    if not d:
-        return ""
-    v = d.get("stats", {}).get(key) or d.get(key)
-    return sum(v.values()) if isinstance(v, dict) else ""
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:

@@ -50,6 +50,10 @@ class ExercisePlan:
             raise UserError(f"--players must be 1..32, got {self.players}")
         if not self.duration_s > 0:
             raise UserError(f"--duration must be positive, got {self.duration_s}")
+        if not self.fire_interval_s > 0:
+            raise UserError(f"--fire-interval must be > 0 seconds, got {self.fire_interval_s}")
+        if self.late_join_s is not None and not self.late_join_s >= 0:
+            raise UserError(f"--late-join must be >= 0 seconds, got {self.late_join_s}")
         for name in ("loss", "duplication", "reorder"):
             v = getattr(self, name)
             if not 0.0 <= v < 1.0:
@@ -142,5 +146,5 @@ class ExercisePlan:
     def load(cls, path: Path) -> ExercisePlan:
         try:
             return cls.from_json(json.loads(path.read_text()))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+        except (OSError, ValueError, KeyError, TypeError, UserError) as exc:
             raise UserError(f"{path}: not a dynfx exercise plan ({exc})") from None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,18 @@ def small_cloud(tmp_path: Path) -> Path:
 
 def headless(cloud: Path, *extra: str) -> list[str]:
     return ["winds", "-r", str(cloud), "--headless", "--duration", "2", *extra]
+
+
+def test_help(help_of: Callable[..., str]) -> None:
+    text = help_of("winds")
+    for flag in ("-r FILE", "--wind PATH", "--headless", "--duration", "--trace", "--at X Y Z"):
+        assert flag in text, flag
+
+
+def test_cloud_file_is_required(
+    cli: Callable[..., object], usage_error: Callable[..., str]
+) -> None:
+    usage_error(cli("winds", "--headless"), "-r")
 
 
 def test_headless_trace_has_the_contract_columns(

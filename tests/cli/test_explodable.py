@@ -1,10 +1,11 @@
-"""`dynfx explodable MODEL --json`."""
+"""``dynfx explodable MODEL --json``: what the explodable conversion found and made."""
 
 from __future__ import annotations
 
 import json
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -19,6 +20,11 @@ def explodable(*args: str) -> subprocess.CompletedProcess[str]:
         text=True,
         timeout=120,
     )
+
+
+def test_help(help_of: Callable[..., str]) -> None:
+    text = help_of("explodable")
+    assert "MODEL" in text and "--json" in text and "--triangles" in text
 
 
 def test_teapot_report_from_panda3d_geometry() -> None:
@@ -45,6 +51,15 @@ def test_teapot_report_keeps_its_quads() -> None:
     assert doc["triangles_after"] + 2 * doc["quads_after"] == 2256
 
 
+def test_teapot_text_report() -> None:
+    out = explodable("teapot")
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == "teapot: 1104 quads, 48 triangles"
+    assert lines[1].startswith("  -> ") and "quads" in lines[1] and "degenerate dropped" in lines[1]
+    assert lines[2].startswith("  colours: ")
+
+
 def test_tank_report_and_texture_warning(shared_data: Path) -> None:
     tank = str(shared_data / "models" / "tank.FLT")
     out = explodable(tank, "--json", "--triangles")
@@ -69,11 +84,16 @@ def test_mesh_primitive_modes_report(shared_data: Path) -> None:
     assert doc["triangles_after"] == 16
 
 
-def test_missing_and_broken_models_exit_2(tmp_path: Path) -> None:
+def test_missing_and_broken_models_exit_2(
+    tmp_path: Path, one_line_error: Callable[..., str]
+) -> None:
     out = explodable(str(tmp_path / "none.flt"), "--json")
-    assert out.returncode == 2 and "not found" in out.stderr and out.stdout == ""
+    one_line_error(out, "none.flt", "not found")
+    assert out.stdout == ""
     bad = tmp_path / "bad.bam"
     bad.write_bytes(b"\x00garbage")
-    out = explodable(str(bad), "--json")
-    assert out.returncode == 2 and "could not load" in out.stderr
-    assert "Traceback" not in out.stderr
+    one_line_error(explodable(str(bad), "--json"), "bad.bam", "could not load")
+
+
+def test_model_is_required(cli: Callable[..., object], usage_error: Callable[..., str]) -> None:
+    usage_error(cli("explodable", "--json"), "MODEL")

@@ -1,4 +1,5 @@
-"""Batch decoding of Reply Object records with a numpy structured dtype (explicit big-endian).
+"""Batch decoding of Reply Object records with a numpy structured dtype (explicit big-endian),
+built from the object codec's record layout (:data:`dynfx.dis.destructible.RECORD_LAYOUT`).
 
 A late joiner's catch-up is thousands of 80-byte records; building one Python object per record is
 the slow part, so :func:`decode_reply_objects` checks each PDU's header, length and count (the same
@@ -9,7 +10,6 @@ structure of arrays in native byte order, ready for the terrain's host matrix.
 from __future__ import annotations
 
 import dataclasses
-import struct
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -18,19 +18,13 @@ from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
 from dynfx.dis.bundle import DecodeError, decode_datagram
-from dynfx.dis.destructible import LIST_HEAD_SIZE, RECORD_SIZE
+from dynfx.dis.destructible import LIST_HEAD_SIZE, RECORD_LAYOUT, RECORD_SIZE, REPLY_OBJECT_HEAD
 from dynfx.dis.enums import PduType
+from dynfx.dis.header import HEADER_LAYOUT
 
-WIRE_RECORD = np.dtype(
-    [
-        ("site", ">u2"), ("host", ">u2"), ("number", ">u2"), ("_pad0", ">u2"),
-        ("object_id", ">u2"), ("object_type", ">u2"), ("object_material", ">u2"), ("_pad1", ">u2"),
-        ("location", ">f8", (3,)), ("orientation", ">f4", (3,)), ("height", ">f4", (2,)),
-        ("length", ">f4", (2,)), ("width", ">f4", (2,)), ("appearance", ">u4"),
-    ]
-)  # fmt: skip
+WIRE_RECORD = RECORD_LAYOUT.dtype()  # the same layout as the object codec's struct
 assert WIRE_RECORD.itemsize == RECORD_SIZE
-_HEAD = struct.Struct(">BBBBIHBBHH")  # header + Reply Object padding + count
+_HEAD = (HEADER_LAYOUT + REPLY_OBJECT_HEAD).struct  # header + Reply Object padding + count
 
 
 def _native(wire: np.dtype[np.void]) -> np.dtype[np.void]:

@@ -3,7 +3,8 @@
 A receiver with thousands of entities decodes a frame's datagrams at once: the PDU boundaries of
 every datagram (bundles included) are found with vectorised header reads, each PDU is checked as
 :func:`dynfx.dis.decode_datagram` checks it (version, length, count), and the fixed parts are viewed
-through a numpy structured dtype with explicit big-endian fields, then copied to native arrays
+through a numpy structured dtype with explicit big-endian fields (built from the object codecs'
+layouts, :mod:`dynfx.dis.layout`), then copied to native arrays
 (``batch["location"]`` is an (n, 3) float64 array, ready for :func:`dynfx.dis.deadreckon.extrapolate`).
 
 Variable parameter records of Entity State and Detonation are not part of the arrays (their count
@@ -23,49 +24,21 @@ from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
 from dynfx.dis.bundle import DecodeError, decode_datagram
+from dynfx.dis.entity_state import ENTITY_STATE_LAYOUT
 from dynfx.dis.errors import FieldError
-from dynfx.dis.header import HEADER_SIZE, MAX_VERSION, MIN_VERSION
+from dynfx.dis.header import HEADER_LAYOUT, HEADER_SIZE, MAX_VERSION, MIN_VERSION
+from dynfx.dis.records import ENTITY_TYPE_NAMES
+from dynfx.dis.warfare import DETONATION_LAYOUT, FIRE_LAYOUT
 
 Arr = NDArray[np.generic]
 
-_HEADER = [
-    ("protocol_version", "u1", ()), ("exercise_id", "u1", ()), ("pdu_type", "u1", ()),
-    ("protocol_family", "u1", ()), ("timestamp", ">u4", ()), ("length", ">u2", ()),
-    ("pdu_status", "u1", ()), ("padding", "u1", ()),
-]  # fmt: skip
-_TYPE = ["kind", "domain", "country", "category", "subcategory", "specific", "extra"]
-
-
-def _etype(prefix: str) -> list[tuple[str, str, tuple[int, ...]]]:
-    return [(f"{prefix}.{n}", ">u2" if n == "country" else "u1", ()) for n in _TYPE]
-
-
-_ID = ">u2", (3,)
-ENTITY_STATE_FIELDS = _HEADER + [
-    ("entity_id", *_ID), ("force_id", "u1", ()), ("variable_parameter_count", "u1", ()),
-    *_etype("entity_type"), *_etype("alternative_entity_type"),
-    ("linear_velocity", ">f4", (3,)), ("location", ">f8", (3,)), ("orientation", ">f4", (3,)),
-    ("appearance", ">u4", ()), ("dead_reckoning_algorithm", "u1", ()),
-    ("dead_reckoning_other_parameters", "u1", (15,)), ("linear_acceleration", ">f4", (3,)),
-    ("angular_velocity", ">f4", (3,)), ("marking_character_set", "u1", ()), ("marking", "S11", ()),
-    ("capabilities", ">u4", ()),
-]  # fmt: skip
-_BURST = [*_etype("munition_type"), ("warhead", ">u2", ()), ("fuse", ">u2", ()),
-          ("quantity", ">u2", ()), ("rate", ">u2", ())]  # fmt: skip
-FIRE_FIELDS = _HEADER + [
-    ("firing_entity_id", *_ID), ("target_entity_id", *_ID), ("munition_id", *_ID), ("event_id", *_ID),
-    ("fire_mission_index", ">u4", ()), ("location", ">f8", (3,)), *_BURST,
-    ("velocity", ">f4", (3,)), ("range", ">f4", ()),
-]  # fmt: skip
-DETONATION_FIELDS = _HEADER + [
-    ("firing_entity_id", *_ID), ("target_entity_id", *_ID), ("munition_id", *_ID), ("event_id", *_ID),
-    ("velocity", ">f4", (3,)), ("location", ">f8", (3,)), *_BURST, ("entity_location", ">f4", (3,)),
-    ("detonation_result", "u1", ()), ("variable_parameter_count", "u1", ()), ("detonation_padding", ">u2", ()),
-]  # fmt: skip
-
-
-def _dtype(fields: list[tuple[str, str, tuple[int, ...]]]) -> np.dtype[np.void]:
-    return np.dtype([(n, c, s) if s else (n, c) for n, c, s in fields])
+# The wire layouts are the object codecs' (header + fixed part), so both read the same bytes.
+_ENTITY_STATE = HEADER_LAYOUT + ENTITY_STATE_LAYOUT
+_FIRE = HEADER_LAYOUT + FIRE_LAYOUT
+_DETONATION = HEADER_LAYOUT + DETONATION_LAYOUT
+ENTITY_STATE_FIELDS = _ENTITY_STATE.numpy_fields()
+FIRE_FIELDS = _FIRE.numpy_fields()
+DETONATION_FIELDS = _DETONATION.numpy_fields()
 
 
 @dataclass(frozen=True)
@@ -81,9 +54,9 @@ class Kind:
         return int(self.dtype.itemsize)
 
 
-ENTITY_STATE = Kind("entity_state", 1, 1, _dtype(ENTITY_STATE_FIELDS), "variable_parameter_count")
-FIRE = Kind("fire", 2, 2, _dtype(FIRE_FIELDS), None)
-DETONATION = Kind("detonation", 3, 2, _dtype(DETONATION_FIELDS), "variable_parameter_count")
+ENTITY_STATE = Kind("entity_state", 1, 1, _ENTITY_STATE.dtype(), "variable_parameter_count")
+FIRE = Kind("fire", 2, 2, _FIRE.dtype(), None)
+DETONATION = Kind("detonation", 3, 2, _DETONATION.dtype(), "variable_parameter_count")
 assert (ENTITY_STATE.size, FIRE.size, DETONATION.size) == (144, 96, 104)
 
 
@@ -111,7 +84,9 @@ class Batch:
         if name in names:
             return self.records[name]
         if f"{name}.kind" in names:
-            return np.stack([self.records[f"{name}.{t}"].astype(np.uint16) for t in _TYPE], axis=-1)
+            return np.stack(
+                [self.records[f"{name}.{t}"].astype(np.uint16) for t in ENTITY_TYPE_NAMES], axis=-1
+            )
         raise KeyError(name)
 
     @property

@@ -22,22 +22,47 @@ Padding is written as zero and ignored on decode.
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 from typing import ClassVar
 
-from dynfx.dis import _check
+from dynfx.dis import _check, _json
 from dynfx.dis._check import Pair, Vec3
 from dynfx.dis._fast import builder
+from dynfx.dis._json import Json
 from dynfx.dis._wire import Codec, Malformed, expect_length
 from dynfx.dis.enums import Appearance, PduType
 from dynfx.dis.errors import FieldError
+from dynfx.dis.layout import Field, define, f32, f64, u16, u32
 
-SEQUENCE = struct.Struct(">HHHH")
-RECORD = struct.Struct(">HHHHHHHH3d3f2f2f2fI")  # 80 bytes: a Reply Object record
-DELETION = struct.Struct(">HHHHHH3d")  # 36 bytes
-COUNT_PAD = struct.Struct(">HH")
-REQUEST_OBJECT = struct.Struct(">HHHHHHHHII3d3d")  # 72 bytes
+
+def _sequence(prefix: str, pad: str) -> tuple[Field, ...]:
+    return (u16(f"{prefix}site"), u16(f"{prefix}host"), u16(f"{prefix}number"), u16(pad))
+
+
+# The bodies (after the header). RECORD_LAYOUT's names are the columns of dynfx.dis.batch.
+SEQUENCE_LAYOUT = define("sequence_record", *_sequence("", "_pad"))
+RECORD_LAYOUT = define(
+    "create_modify_record",  # 80 bytes: the Create/Modify body, a Reply Object record
+    *_sequence("", "_pad0"), u16("object_id"), u16("object_type"), u16("object_material"),
+    u16("_pad1"), f64("location", 3), f32("orientation", 3), f32("height", 2), f32("length", 2),
+    f32("width", 2), u32("appearance"),
+)  # fmt: skip
+DELETION_LAYOUT = define(
+    "deletion", *_sequence("", "_pad0"), u16("object_id"), u16("_pad1"), f64("location", 3)
+)  # 36 bytes
+SEQUENCE_LIST_HEAD = define("sequence_list_head", u16("count"), u16("_pad"))
+REPLY_OBJECT_HEAD = define("reply_object_head", u16("_pad"), u16("count"))  # the thesis's order
+REQUEST_OBJECT_LAYOUT = define(
+    "request_object",  # 72 bytes
+    *_sequence("min_", "_pad0"), *_sequence("max_", "_pad1"), u32("min_time"), u32("max_time"),
+    f64("min_bounds", 3), f64("max_bounds", 3),
+)  # fmt: skip
+
+SEQUENCE = SEQUENCE_LAYOUT.struct
+RECORD = RECORD_LAYOUT.struct
+DELETION = DELETION_LAYOUT.struct
+COUNT_PAD = SEQUENCE_LIST_HEAD.struct  # same format as REPLY_OBJECT_HEAD
+REQUEST_OBJECT = REQUEST_OBJECT_LAYOUT.struct
 
 CREATE_MODIFY_SIZE = 12 + RECORD.size  # 92
 DELETION_SIZE = 12 + DELETION.size  # 48
@@ -331,11 +356,138 @@ def encode_reply_object(p: ReplyObject) -> bytes:
     )
 
 
+# ---- JSON ---------------------------------------------------------------------------------
+
+
+def _seq_json(s: SequenceRecord) -> Json:
+    return {"site": s.site, "host": s.host, "number": s.number}
+
+
+def _seq_from_json(v: object, where: str) -> SequenceRecord:
+    if not isinstance(v, dict):
+        raise _json.JsonError(f"{where}: expected an object with site, host, number, got {v!r}")
+    return SequenceRecord(
+        _json.integer(v, "site", where),
+        _json.integer(v, "host", where),
+        _json.integer(v, "number", where),
+    )
+
+
+def create_modify_json(r: CreateModify) -> Json:
+    return {
+        "sequence": _seq_json(r.sequence),
+        "object_id": r.object_id,
+        "object_type": r.object_type,
+        "object_material": r.object_material,
+        "location": list(r.location),
+        "orientation": list(r.orientation),
+        "height": list(r.height),
+        "length": list(r.length),
+        "width": list(r.width),
+        "appearance": r.appearance,
+    }
+
+
+def create_modify_from_json(o: Json, where: str) -> CreateModify:
+    zero2 = [0.0, 0.0]
+    fl = _json.floats
+    return CreateModify(
+        sequence=_seq_from_json(_json.get(o, "sequence", where), f"{where}.sequence"),
+        object_id=_json.integer(o, "object_id", where),
+        object_type=_json.integer(o, "object_type", where),
+        object_material=_json.integer(o, "object_material", where),
+        location=fl(o, "location", where, 3),  # type: ignore[arg-type]
+        orientation=fl(o, "orientation", where, 3, [0.0, 0.0, 0.0]),  # type: ignore[arg-type]
+        height=fl(o, "height", where, 2, zero2),  # type: ignore[arg-type]
+        length=fl(o, "length", where, 2, zero2),  # type: ignore[arg-type]
+        width=fl(o, "width", where, 2, zero2),  # type: ignore[arg-type]
+        appearance=_json.integer(o, "appearance", where, 1),
+    )
+
+
+def deletion_json(p: Deletion) -> Json:
+    return {
+        "sequence": _seq_json(p.sequence),
+        "object_id": p.object_id,
+        "location": list(p.location),
+    }
+
+
+def deletion_from_json(o: Json, where: str) -> Deletion:
+    return Deletion(
+        _seq_from_json(_json.get(o, "sequence", where), f"{where}.sequence"),
+        _json.integer(o, "object_id", where),
+        _json.floats(o, "location", where, 3),  # type: ignore[arg-type]
+    )
+
+
+def sequence_list_json(p: RequestId | ReplyId) -> Json:
+    return {"count": p.count, "entries": [_seq_json(e) for e in p.entries]}
+
+
+def _entries_from_json(o: Json, where: str) -> tuple[SequenceRecord, ...]:
+    entries = tuple(
+        _seq_from_json(e, f"{where}.entries[{i}]")
+        for i, e in enumerate(_json.items(o, "entries", where))
+    )
+    _json.checked_count(o, len(entries), where)
+    return entries
+
+
+def request_id_from_json(o: Json, where: str) -> RequestId:
+    return RequestId(_entries_from_json(o, where))
+
+
+def reply_id_from_json(o: Json, where: str) -> ReplyId:
+    return ReplyId(_entries_from_json(o, where))
+
+
+def request_object_json(p: RequestObject) -> Json:
+    return {
+        "min_sequence": _seq_json(p.min_sequence),
+        "max_sequence": _seq_json(p.max_sequence),
+        "min_time": p.min_time,
+        "max_time": p.max_time,
+        "min_bounds": list(p.min_bounds),
+        "max_bounds": list(p.max_bounds),
+    }
+
+
+def request_object_from_json(o: Json, where: str) -> RequestObject:
+    return RequestObject(
+        _seq_from_json(_json.get(o, "min_sequence", where), f"{where}.min_sequence"),
+        _seq_from_json(_json.get(o, "max_sequence", where), f"{where}.max_sequence"),
+        _json.integer(o, "min_time", where),
+        _json.integer(o, "max_time", where),
+        _json.floats(o, "min_bounds", where, 3),  # type: ignore[arg-type]
+        _json.floats(o, "max_bounds", where, 3),  # type: ignore[arg-type]
+    )
+
+
+def reply_object_json(p: ReplyObject) -> Json:
+    return {"count": p.count, "records": [create_modify_json(r) for r in p.records]}
+
+
+def reply_object_from_json(o: Json, where: str) -> ReplyObject:
+    records = tuple(
+        create_modify_from_json(r, f"{where}.records[{i}]")
+        for i, r in enumerate(_json.items(o, "records", where))
+    )
+    _json.checked_count(o, len(records), where)
+    return ReplyObject(records)
+
+
 CODECS = (
-    Codec(230, 0, "create_modify", CreateModify, decode_create_modify, encode_create_modify),
-    Codec(231, 0, "deletion", Deletion, decode_deletion, encode_deletion),
-    Codec(232, 0, "request_id", RequestId, decode_request_id, encode_request_id),
-    Codec(233, 0, "reply_id", ReplyId, decode_reply_id, encode_request_id),
-    Codec(234, 0, "request_object", RequestObject, decode_request_object, encode_request_object),
-    Codec(235, 0, "reply_object", ReplyObject, decode_reply_object, encode_reply_object),
-)
+    Codec(230, 0, "create_modify", CreateModify, decode_create_modify, encode_create_modify,
+          create_modify_json, create_modify_from_json),
+    Codec(231, 0, "deletion", Deletion, decode_deletion, encode_deletion,
+          deletion_json, deletion_from_json),
+    Codec(232, 0, "request_id", RequestId, decode_request_id, encode_request_id,
+          sequence_list_json, request_id_from_json),
+    Codec(233, 0, "reply_id", ReplyId, decode_reply_id, encode_request_id,
+          sequence_list_json, reply_id_from_json),
+    Codec(234, 0, "request_object", RequestObject, decode_request_object, encode_request_object,
+          request_object_json, request_object_from_json),
+    Codec(235, 0, "reply_object", ReplyObject, decode_reply_object, encode_reply_object,
+          reply_object_json, reply_object_from_json),
+)  # fmt: skip

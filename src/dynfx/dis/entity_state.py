@@ -9,16 +9,17 @@ type, 36 linear velocity 3*f32, 48 location 3*f64 (ECEF metres), 72 orientation 
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from dynfx.dis import _check
+from dynfx.dis import _check, _json
 from dynfx.dis._check import Vec3
 from dynfx.dis._fast import builder
+from dynfx.dis._json import Json
 from dynfx.dis._wire import Codec, expect_at_least
 from dynfx.dis.enums import DeadReckoningAlgorithm, PduType
 from dynfx.dis.errors import FieldError
+from dynfx.dis.layout import define, f32, f64, raw, text, u8, u32
 from dynfx.dis.records import (
     ENTITY_ID_BITS,
     ENTITY_TYPE_BITS,
@@ -27,9 +28,23 @@ from dynfx.dis.records import (
     VariableParameter,
     decode_variable_parameters,
     encode_variable_parameters,
+    entity_id,
+    entity_type,
+    variable_parameters_from_json,
+    variable_parameters_json,
 )
 
-FIXED = struct.Struct(">3HBB BBHBBBB BBHBBBB 3f 3d 3f I B15s 3f 3f B11s I".replace(" ", ""))
+# The fixed part after the header; the names are the columns of dynfx.dis.batch_state.
+ENTITY_STATE_LAYOUT = define(
+    "entity_state",
+    entity_id("entity_id"), u8("force_id"), u8("variable_parameter_count"),
+    *entity_type("entity_type"), *entity_type("alternative_entity_type"),
+    f32("linear_velocity", 3), f64("location", 3), f32("orientation", 3), u32("appearance"),
+    u8("dead_reckoning_algorithm"), raw("dead_reckoning_other_parameters", 15),
+    f32("linear_acceleration", 3), f32("angular_velocity", 3),
+    u8("marking_character_set"), text("marking", 11), u32("capabilities"),
+)  # fmt: skip
+FIXED = ENTITY_STATE_LAYOUT.struct
 ENTITY_STATE_SIZE = 12 + FIXED.size  # 144
 MAX_VARIABLE_PARAMETERS = 255
 
@@ -161,4 +176,76 @@ def encode_entity_state(p: EntityState) -> bytes:
     return fixed + encode_variable_parameters(p.variable_parameters)
 
 
-CODECS = (Codec(1, 1, "entity_state", EntityState, decode_entity_state, encode_entity_state),)
+# ---- JSON ---------------------------------------------------------------------------------
+
+
+def _marking_json(m: Marking) -> Json:
+    out: Json = {"character_set": m.character_set, "text": m.string}
+    if Marking(m.character_set, m.string.encode("latin-1")).text != m.text:
+        out["text_hex"] = m.text.hex()  # bytes after the first NUL: kept so the PDU re-encodes
+    return out
+
+
+def entity_state_json(p: EntityState) -> Json:
+    dr = p.dead_reckoning
+    return {
+        "entity_id": list(p.entity_id),
+        "force_id": p.force_id,
+        "entity_type": list(p.entity_type),
+        "alternative_entity_type": list(p.alternative_entity_type),
+        "linear_velocity": list(p.linear_velocity),
+        "location": list(p.location),
+        "orientation": list(p.orientation),
+        "appearance": p.appearance,
+        "dead_reckoning": {
+            "algorithm": dr.algorithm,
+            "other_parameters_hex": dr.other_parameters.hex(),
+            "linear_acceleration": list(dr.linear_acceleration),
+            "angular_velocity": list(dr.angular_velocity),
+        },
+        "marking": _marking_json(p.marking),
+        "capabilities": p.capabilities,
+        "variable_parameters": variable_parameters_json(p.variable_parameters),
+    }
+
+
+def entity_state_from_json(o: Json, where: str) -> EntityState:
+    dr = o.get("dead_reckoning", {})
+    mk = o.get("marking", {})
+    wd, wm = f"{where}.dead_reckoning", f"{where}.marking"
+    if "text_hex" in mk:
+        mark = _json.hexbytes(mk, "text_hex", wm)
+    else:
+        s = mk.get("text", "")
+        if not isinstance(s, str):
+            raise _json.JsonError(f"{wm}.text: expected a string, got {s!r}")
+        try:
+            mark = s.encode("latin-1")
+        except UnicodeEncodeError:
+            raise _json.JsonError(f"{wm}.text: {s!r} is not latin-1 text") from None
+    i, fl, z3 = _json.integer, _json.floats, _json.z3
+    return EntityState(
+        entity_id=_json.integers(o, "entity_id", where, 3),  # type: ignore[arg-type]
+        force_id=i(o, "force_id", where, 0),
+        entity_type=_json.integers(o, "entity_type", where, 7, [0] * 7),  # type: ignore[arg-type]
+        alternative_entity_type=_json.integers(o, "alternative_entity_type", where, 7, [0] * 7),  # type: ignore[arg-type]
+        linear_velocity=fl(o, "linear_velocity", where, 3, z3()),  # type: ignore[arg-type]
+        location=fl(o, "location", where, 3),  # type: ignore[arg-type]
+        orientation=fl(o, "orientation", where, 3, z3()),  # type: ignore[arg-type]
+        appearance=i(o, "appearance", where, 0),
+        dead_reckoning=DeadReckoning(
+            i(dr, "algorithm", wd, 4),
+            _json.hexbytes(dr, "other_parameters_hex", wd, "00" * 15),
+            fl(dr, "linear_acceleration", wd, 3, z3()),  # type: ignore[arg-type]
+            fl(dr, "angular_velocity", wd, 3, z3()),  # type: ignore[arg-type]
+        ),
+        marking=Marking(i(mk, "character_set", wm, 1), mark),
+        capabilities=i(o, "capabilities", where, 0),
+        variable_parameters=variable_parameters_from_json(o, where),
+    )
+
+
+CODECS = (
+    Codec(1, 1, "entity_state", EntityState, decode_entity_state, encode_entity_state,
+          entity_state_json, entity_state_from_json),
+)  # fmt: skip

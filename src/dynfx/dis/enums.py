@@ -9,7 +9,7 @@ of the field's width (a newer peer may send more), the enumerations only name th
 
 from __future__ import annotations
 
-from enum import IntEnum
+from enum import IntEnum, IntFlag
 
 
 class PduType(IntEnum):
@@ -189,6 +189,27 @@ class ForceId(IntEnum):
     FRIENDLY = 1
     OPPOSING = 2
     NEUTRAL = 3
+
+
+class EntityKind(IntEnum):
+    """The kind of an entity type, its first field (SISO-REF-010)."""
+
+    OTHER = 0
+    PLATFORM = 1
+    MUNITION = 2
+    LIFE_FORM = 3
+    ENVIRONMENTAL = 4
+    CULTURAL_FEATURE = 5
+    SUPPLY = 6
+    RADIO = 7
+    EXPENDABLE = 8
+    SENSOR_EMITTER = 9
+
+
+class EntityAppearance(IntFlag):
+    """Bits of the Entity State PDU's 32-bit appearance that dynfx reads and writes."""
+
+    DEACTIVATED = 1 << 23  # the entity has left the exercise (IEEE 1278.1 general appearance)
 
 
 def pdu_name(pdu_type: int) -> str:

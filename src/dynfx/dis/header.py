@@ -7,15 +7,21 @@ decoded header always re-encodes to the bytes it came from.
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 
 from dynfx.dis import _check
 from dynfx.dis._fast import builder
 from dynfx.dis.errors import FieldError
+from dynfx.dis.layout import define, u8, u16, u32
 
-HEADER = struct.Struct(">BBBBIHBB")
+HEADER_LAYOUT = define(
+    "header",
+    u8("protocol_version"), u8("exercise_id"), u8("pdu_type"), u8("protocol_family"),
+    u32("timestamp"), u16("length"), u8("pdu_status"), u8("padding"),
+)  # fmt: skip
+HEADER = HEADER_LAYOUT.struct
 HEADER_SIZE = 12
+assert HEADER.size == HEADER_SIZE
 MIN_VERSION = 4
 MAX_VERSION = 7
 DEFAULT_VERSION = 6

@@ -10,18 +10,26 @@ other vendors' simulators (object type domain/kind/category/subcategory = 0.1.1.
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 from typing import ClassVar
 
-from dynfx.dis import _check
+from dynfx.dis import _check, _json
 from dynfx.dis._check import Vec3
 from dynfx.dis._fast import builder
+from dynfx.dis._json import Json
 from dynfx.dis._wire import Codec, expect_length
 from dynfx.dis.enums import PduType
-from dynfx.dis.records import ENTITY_ID_BITS, EntityId
+from dynfx.dis.layout import define, f32, f64, u8, u16, u32
+from dynfx.dis.records import ENTITY_ID_BITS, EntityId, entity_id
 
-POS = struct.Struct(">3H3HHBBBBBB3d3fIHHHHHHI")
+POINT_OBJECT_STATE_LAYOUT = define(
+    "point_object_state",  # the fixed part after the header
+    entity_id("object_id"), entity_id("referenced_object_id"), u16("update_number"),
+    u8("force_id"), u8("modifications"), u8("object_type", 4), f64("location", 3),
+    f32("orientation", 3), u32("specific_appearance"), u16("general_appearance"), u16("_pad0"),
+    u16("requester_id", 2), u16("receiver_id", 2), u32("_pad1"),
+)  # fmt: skip
+POS = POINT_OBJECT_STATE_LAYOUT.struct
 POINT_OBJECT_STATE_SIZE = 12 + POS.size  # 88
 ObjectKind = tuple[int, int, int, int]  # domain, kind, category, subcategory
 CRATER_OBJECT_TYPE: ObjectKind = (0, 1, 1, 3)  # SISO-REF-010 point object 1.1.3 crater (any domain)
@@ -97,13 +105,42 @@ def encode_point_object_state(p: PointObjectState) -> bytes:
     )  # fmt: skip
 
 
+def point_object_state_json(p: PointObjectState) -> Json:
+    return {
+        "object_id": list(p.object_id),
+        "referenced_object_id": list(p.referenced_object_id),
+        "update_number": p.update_number,
+        "force_id": p.force_id,
+        "modifications": p.modifications,
+        "object_type": list(p.object_type),
+        "location": list(p.location),
+        "orientation": list(p.orientation),
+        "specific_appearance": p.specific_appearance,
+        "general_appearance": p.general_appearance,
+        "requester_id": list(p.requester_id),
+        "receiver_id": list(p.receiver_id),
+    }
+
+
+def point_object_state_from_json(o: Json, where: str) -> PointObjectState:
+    i, ids, fl = _json.integer, _json.integers, _json.floats
+    return PointObjectState(
+        ids(o, "object_id", where, 3),  # type: ignore[arg-type]
+        ids(o, "referenced_object_id", where, 3, [0, 0, 0]),  # type: ignore[arg-type]
+        i(o, "update_number", where, 0),
+        i(o, "force_id", where, 0),
+        i(o, "modifications", where, 0),
+        ids(o, "object_type", where, 4, [0, 1, 1, 3]),  # type: ignore[arg-type]
+        fl(o, "location", where, 3),  # type: ignore[arg-type]
+        fl(o, "orientation", where, 3, _json.z3()),  # type: ignore[arg-type]
+        i(o, "specific_appearance", where, 0),
+        i(o, "general_appearance", where, 0),
+        ids(o, "requester_id", where, 2, [0, 0]),  # type: ignore[arg-type]
+        ids(o, "receiver_id", where, 2, [0xFFFF, 0xFFFF]),  # type: ignore[arg-type]
+    )
+
+
 CODECS = (
-    Codec(
-        43,
-        9,
-        "point_object_state",
-        PointObjectState,
-        decode_point_object_state,
-        encode_point_object_state,
-    ),
-)
+    Codec(43, 9, "point_object_state", PointObjectState, decode_point_object_state,
+          encode_point_object_state, point_object_state_json, point_object_state_from_json),
+)  # fmt: skip

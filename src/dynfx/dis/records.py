@@ -1,14 +1,15 @@
 """Records shared by the standard PDUs: entity IDs, entity types, variable parameters, burst
-descriptors."""
+descriptors (layouts, codecs and JSON forms)."""
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 
-from dynfx.dis import _check
+from dynfx.dis import _check, _json
 from dynfx.dis._fast import builder
+from dynfx.dis._json import Json
 from dynfx.dis._wire import Malformed
+from dynfx.dis.layout import Field, define, raw, u8, u16
 
 EntityId = tuple[int, int, int]  # site, application, entity (or event number)
 EntityType = tuple[
@@ -16,8 +17,26 @@ EntityType = tuple[
 ]  # kind, domain, country, category, sub, specific, extra
 ENTITY_ID_BITS = (16, 16, 16)
 ENTITY_TYPE_BITS = (8, 8, 16, 8, 8, 8, 8)
-VARIABLE_PARAMETER = struct.Struct(">B15s")
+ENTITY_TYPE_NAMES = ("kind", "domain", "country", "category", "subcategory", "specific", "extra")
+
+
+def entity_id(name: str) -> Field:
+    """An entity (or event) ID: site, application, entity, 3 u16."""
+    return u16(name, 3)
+
+
+def entity_type(prefix: str) -> tuple[Field, ...]:
+    """The 8 bytes of an entity type, one field per part (``prefix.kind`` ...)."""
+    return tuple((u16 if n == "country" else u8)(f"{prefix}.{n}") for n in ENTITY_TYPE_NAMES)
+
+
+VARIABLE_PARAMETER_LAYOUT = define("variable_parameter", u8("record_type"), raw("data", 15))
+VARIABLE_PARAMETER = VARIABLE_PARAMETER_LAYOUT.struct
 VARIABLE_PARAMETER_SIZE = 16
+BURST_LAYOUT = define(
+    "burst_descriptor",
+    *entity_type("munition_type"), u16("warhead"), u16("fuse"), u16("quantity"), u16("rate"),
+)  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +69,7 @@ class BurstDescriptor:
         _check.uint(self, "rate", self.rate, 16)
 
 
-BURST = struct.Struct(">BBHBBBBHHHH")
+BURST = BURST_LAYOUT.struct
 _vp = builder(VariableParameter)
 _burst = builder(BurstDescriptor)
 
@@ -82,3 +101,42 @@ def decode_variable_parameters(
 def encode_variable_parameters(params: tuple[VariableParameter, ...]) -> bytes:
     pack = VARIABLE_PARAMETER.pack
     return b"".join(pack(p.record_type, p.data) for p in params)
+
+
+# ---- JSON -----------------------------------------------------------------------------------
+
+
+def variable_parameters_json(params: tuple[VariableParameter, ...]) -> list[Json]:
+    return [{"record_type": p.record_type, "data_hex": p.data.hex()} for p in params]
+
+
+def variable_parameters_from_json(o: Json, where: str) -> tuple[VariableParameter, ...]:
+    out = []
+    for i, v in enumerate(_json.items(o, "variable_parameters", where)):
+        w = f"{where}.variable_parameters[{i}]"
+        out.append(
+            VariableParameter(_json.integer(v, "record_type", w), _json.hexbytes(v, "data_hex", w))
+        )
+    return tuple(out)
+
+
+def burst_json(b: BurstDescriptor) -> Json:
+    return {
+        "munition_type": list(b.munition_type),
+        "warhead": b.warhead,
+        "fuse": b.fuse,
+        "quantity": b.quantity,
+        "rate": b.rate,
+    }
+
+
+def burst_from_json(o: Json, where: str) -> BurstDescriptor:
+    b = o.get("burst_descriptor", {})
+    w = f"{where}.burst_descriptor"
+    return BurstDescriptor(
+        _json.integers(b, "munition_type", w, 7, [0] * 7),  # type: ignore[arg-type]
+        _json.integer(b, "warhead", w, 0),
+        _json.integer(b, "fuse", w, 0),
+        _json.integer(b, "quantity", w, 1),
+        _json.integer(b, "rate", w, 0),
+    )

@@ -6,30 +6,52 @@ descriptor" and widens what the fields may mean, not where they are).
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from dynfx.dis import _check
+from dynfx.dis import _check, _json
 from dynfx.dis._check import Vec3
 from dynfx.dis._fast import builder
+from dynfx.dis._json import Json
 from dynfx.dis._wire import Codec, expect_at_least, expect_length
 from dynfx.dis.enums import DetonationResult, PduType
 from dynfx.dis.errors import FieldError
+from dynfx.dis.layout import define, f32, f64, u8, u16, u32
 from dynfx.dis.records import (
+    BURST_LAYOUT,
     ENTITY_ID_BITS,
     BurstDescriptor,
     EntityId,
     VariableParameter,
     burst_from,
+    burst_from_json,
+    burst_json,
     burst_values,
     decode_variable_parameters,
     encode_variable_parameters,
+    entity_id,
+    variable_parameters_from_json,
+    variable_parameters_json,
 )
 
-FIRE = struct.Struct(">3H3H3H3HI3dBBHBBBBHHHH3ff")
+_IDS = tuple(
+    entity_id(n) for n in ("firing_entity_id", "target_entity_id", "munition_id", "event_id")
+)
+# The fixed parts after the header; the names are the columns of dynfx.dis.batch_state.
+FIRE_LAYOUT = define(
+    "fire",
+    *_IDS, u32("fire_mission_index"), f64("location", 3), *BURST_LAYOUT.fields,
+    f32("velocity", 3), f32("range"),
+)  # fmt: skip
+DETONATION_LAYOUT = define(
+    "detonation",
+    *_IDS, f32("velocity", 3), f64("location", 3), *BURST_LAYOUT.fields,
+    f32("entity_location", 3), u8("detonation_result"), u8("variable_parameter_count"),
+    u16("detonation_padding"),
+)  # fmt: skip
+FIRE = FIRE_LAYOUT.struct
 FIRE_SIZE = 12 + FIRE.size  # 96
-DETONATION = struct.Struct(">3H3H3H3H3f3dBBHBBBBHHHH3fBBH")
+DETONATION = DETONATION_LAYOUT.struct
 DETONATION_SIZE = 12 + DETONATION.size  # 104
 
 
@@ -140,7 +162,75 @@ def encode_detonation(p: Detonation) -> bytes:
     return fixed + encode_variable_parameters(p.variable_parameters)
 
 
+# ---- JSON ---------------------------------------------------------------------------------
+
+
+def fire_json(p: Fire) -> Json:
+    return {
+        "firing_entity_id": list(p.firing_entity_id),
+        "target_entity_id": list(p.target_entity_id),
+        "munition_id": list(p.munition_id),
+        "event_id": list(p.event_id),
+        "fire_mission_index": p.fire_mission_index,
+        "location": list(p.location),
+        "burst_descriptor": burst_json(p.burst_descriptor),
+        "velocity": list(p.velocity),
+        "range": p.range,
+    }
+
+
+def fire_from_json(o: Json, where: str) -> Fire:
+    ids, fl, z3 = _json.integers, _json.floats, _json.z3
+    return Fire(
+        ids(o, "firing_entity_id", where, 3),  # type: ignore[arg-type]
+        ids(o, "target_entity_id", where, 3, [0, 0, 0]),  # type: ignore[arg-type]
+        ids(o, "munition_id", where, 3, [0, 0, 0]),  # type: ignore[arg-type]
+        ids(o, "event_id", where, 3, [0, 0, 0]),  # type: ignore[arg-type]
+        _json.integer(o, "fire_mission_index", where, 0),
+        fl(o, "location", where, 3),  # type: ignore[arg-type]
+        burst_from_json(o, where),
+        fl(o, "velocity", where, 3, z3()),  # type: ignore[arg-type]
+        float(o.get("range", 0.0)),
+    )
+
+
+def detonation_json(p: Detonation) -> Json:
+    out: Json = {
+        "firing_entity_id": list(p.firing_entity_id),
+        "target_entity_id": list(p.target_entity_id),
+        "munition_id": list(p.munition_id),
+        "event_id": list(p.event_id),
+        "velocity": list(p.velocity),
+        "location": list(p.location),
+        "burst_descriptor": burst_json(p.burst_descriptor),
+        "entity_location": list(p.entity_location),
+        "detonation_result": p.detonation_result,
+        "variable_parameters": variable_parameters_json(p.variable_parameters),
+    }
+    if p.padding:
+        out["padding"] = p.padding
+    return out
+
+
+def detonation_from_json(o: Json, where: str) -> Detonation:
+    ids, fl, z3 = _json.integers, _json.floats, _json.z3
+    return Detonation(
+        ids(o, "firing_entity_id", where, 3),  # type: ignore[arg-type]
+        ids(o, "target_entity_id", where, 3, [0, 0, 0]),  # type: ignore[arg-type]
+        ids(o, "munition_id", where, 3, [0, 0, 0]),  # type: ignore[arg-type]
+        ids(o, "event_id", where, 3, [0, 0, 0]),  # type: ignore[arg-type]
+        fl(o, "velocity", where, 3, z3()),  # type: ignore[arg-type]
+        fl(o, "location", where, 3),  # type: ignore[arg-type]
+        burst_from_json(o, where),
+        fl(o, "entity_location", where, 3, z3()),  # type: ignore[arg-type]
+        _json.integer(o, "detonation_result", where, 3),
+        variable_parameters_from_json(o, where),
+        _json.integer(o, "padding", where, 0),
+    )
+
+
 CODECS = (
-    Codec(2, 2, "fire", Fire, decode_fire, encode_fire),
-    Codec(3, 2, "detonation", Detonation, decode_detonation, encode_detonation),
-)
+    Codec(2, 2, "fire", Fire, decode_fire, encode_fire, fire_json, fire_from_json),
+    Codec(3, 2, "detonation", Detonation, decode_detonation, encode_detonation,
+          detonation_json, detonation_from_json),
+)  # fmt: skip

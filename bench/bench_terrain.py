@@ -79,7 +79,7 @@ def _ethernet(rate: int, seconds: float, third: bool, bundle: bool = False) -> d
     while t < seconds:
         t += 1.0 / rate
         for tm in tms:
-            tm.test_create()
+            tm.create_random_object()
         net.run(t)
     net._collect = original  # type: ignore[method-assign]
     pct = 100.0 * on_wire["bytes"] * 8 / seconds / ETHERNET_BPS
@@ -295,7 +295,7 @@ def late_joiner_udp(n: int, hosts: int = 3) -> dict[str, Any]:
     from dynfx.terrain.recorder import Recorder
 
     tmp = Path(tempfile.mkdtemp())
-    tm = TerrainManager(ManagerConfig(1, 1), recorder=Recorder(tmp / "lj.db"))
+    tm = TerrainManager(ManagerConfig(1, 1), wall=time.time, recorder=Recorder(tmp / "lj.db"))
     rng = random.Random(6)
     for i in range(n):
         tm.create_modify(

@@ -1,6 +1,8 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from dynfx.dis import (
     CreateModify,
@@ -17,22 +19,37 @@ from dynfx.dis.paging import (
     page_sequence_records,
     records_per_pdu,
 )
-from dynfx.dis.seq import seq_diff, seq_le, seq_lt, seq_newer, seq_next, seq_range
+from dynfx.dis.seq import AHEAD, MODULUS, WINDOW, back_from, unwrap, wire
 from dynfx.dis.timestamp import SECONDS_PER_UNIT, elapsed, from_clock, from_dis, to_dis
 
 
-def test_serial_number_comparison_wraps() -> None:
-    assert seq_lt(1, 2) and not seq_lt(2, 1) and not seq_lt(5, 5)
-    assert seq_lt(65535, 0) and seq_newer(0, 65535) and seq_lt(65000, 100)
-    assert not seq_lt(100, 65000)
-    assert seq_lt(0, 32767) and not seq_lt(0, 32768) and not seq_lt(32768, 0)  # undefined: neither
-    assert seq_diff(65534, 2) == 4 and seq_diff(2, 65534) == -4
-    assert seq_next(65535) == 0 and seq_next(65530, 10) == 4
-    assert seq_le(3, 3) and seq_le(65535, 0)
-    assert list(seq_range(65534, 1)) == [65534, 65535, 0, 1]
-    assert list(seq_range(3, 5)) == [3, 4, 5] and list(seq_range(5, 3)) == []
-    with pytest.raises(FieldError):
-        seq_lt(70000, 1)
+def test_unwrap_across_65535_to_0() -> None:
+    assert unwrap(0, 65535) == 65536
+    assert unwrap(3, 65534) == 65539
+    assert unwrap(65535, 65536) == 65535  # a reordered older one
+    assert unwrap(65530, 65540) == 65530
+    assert wire(65536) == 0 and wire(65537) == 1 and wire(65535) == 65535
+
+
+def test_unwrap_keeps_the_whole_window_behind_the_head() -> None:
+    head = 70000
+    for back in (0, 1, 32767, 32768, 50000, 61439):
+        assert unwrap(wire(head - back), head) == head - back
+    assert unwrap(wire(head + 100), head) == head + 100
+    assert unwrap(wire(head + 4095), head) == head + 4095
+    assert unwrap(wire(head + 4096), head) == head + 4096 - 65536  # too far ahead: behind
+
+
+@given(head=st.integers(0, 10 * MODULUS), offset=st.integers(-WINDOW, AHEAD - 1))
+def test_unwrap_inverts_wire_over_the_window_and_what_may_lie_ahead(head: int, offset: int) -> None:
+    assert WINDOW + AHEAD == MODULUS - 1  # the window and the lookahead share the 16 bits
+    assert unwrap(wire(head + offset), head) == head + offset
+
+
+def test_back_from_is_the_serial_interval_start() -> None:
+    assert back_from(2, 65530, 65538) == 65530
+    assert back_from(10, 1, 10) == 1
+    assert back_from(5, 5, 70000) == 70000
 
 
 def test_timestamps_relative_and_absolute() -> None:

@@ -17,6 +17,11 @@ TM_ADDR = ("127.0.0.1", 3000)
 TM = (1, 1)
 
 
+def wall() -> float:
+    """A fixed wall clock: the DIS timestamps do not matter here."""
+    return 0.0
+
+
 def make(net: SimNet, **tm_kw: object) -> TerrainManager:
     return net.add(TM_ADDR, TerrainManager(ManagerConfig(*TM, **tm_kw), wall=lambda: net.now))  # type: ignore[arg-type,return-value]
 
@@ -46,9 +51,9 @@ def test_late_joiner_catches_up_through_request_id_and_request_object() -> None:
     tm = make(net)
     early = player(net, 10, auto_fire=True, max_missiles=6)
     for i in range(40):  # and terrain the terrain manager made itself (key a)
-        tm.test_create()
+        tm.create_random_object()
         if i % 3 == 0:
-            tm.test_delete()
+            tm.delete_newest_object()
     net.run(250)
     assert tm.craters == 6 and len(tm.matrix) == 46
     late = player(net, 20)
@@ -108,7 +113,7 @@ def test_holes_repaired_and_players_converge_under_loss_duplication_and_reorderi
     tm = make(net)
     ps = [player(net, h, auto_fire=True, max_missiles=8) for h in (10, 11, 12)]
     for _ in range(30):
-        tm.test_create()
+        tm.create_random_object()
     net.run(300)
     assert tm.craters >= 10  # some detonations were lost on the way, by design
     assert converged(tm, *ps)
@@ -153,7 +158,7 @@ def test_window_policy_refreshes_a_record_about_to_leave_the_16_bit_window() -> 
 
 
 def test_object_ids_reuse_the_oldest_tombstone_then_refuse_when_full() -> None:
-    tm = TerrainManager(ManagerConfig(*TM))
+    tm = TerrainManager(ManagerConfig(*TM), wall=wall)
     owner = (1, 10)
     tm.matrix.max_records = 3
     ids = [tm.create_modify(owner).object_id for _ in range(3)]  # type: ignore[union-attr]
@@ -192,7 +197,7 @@ def test_any_permutation_and_duplication_of_the_same_pdus_gives_the_same_matrix(
     tm, datagrams = _tm_changes(seed, n)
     order = data.draw(st.permutations(datagrams))
     dups = data.draw(st.lists(st.sampled_from(datagrams), max_size=len(datagrams)))
-    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR))
+    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR), wall=wall)
     for d in list(order) + dups:
         p.receive_datagram(d, TM_ADDR, 0.0)
     assert p.matrix.to_json() == tm.matrix.to_json()
@@ -233,7 +238,7 @@ def test_reply_object_pages_fit_the_mtu_and_a_lost_page_is_asked_for_again() -> 
 
 
 def test_the_thesis_out_of_order_example_through_a_player() -> None:
-    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR))
+    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR), wall=wall)
     from dynfx.dis import SequenceRecord
 
     h = Header(exercise_id=1)
@@ -247,8 +252,8 @@ def test_the_thesis_out_of_order_example_through_a_player() -> None:
 
 
 def test_detonation_results_decide_craters_and_impacts() -> None:
-    tm = TerrainManager(ManagerConfig(*TM))
-    building = tm.test_create()
+    tm = TerrainManager(ManagerConfig(*TM), wall=wall)
+    building = tm.create_random_object()
     assert building is not None
     at = tm.frame.point_to_ecef((building.location[0] + 1, building.location[1], 0.0))
     for result, n_craters in [(3, 1), (4, 2), (6, 2), (25, 2)]:
@@ -262,7 +267,7 @@ def test_detonation_results_decide_craters_and_impacts() -> None:
     crater = next(r for r in tm.matrix.visible() if r.object_type == 1)
     assert crater.owner == (1, 10) and crater.height[0] < 0
     out = [it for d, _ in tm.datagrams_to_send(0.0) for it in decode_datagram(d)]
-    assert sum(type(it.pdu) is CreateModify for it in out) == 4  # test building + 2 craters + hit
+    assert sum(type(it.pdu) is CreateModify for it in out) == 4  # type: ignore[union-attr]  # building, 2 craters, hit
 
 
 def test_missiles_fly_one_at_a_time_fire_es_detonation_and_others_see_them() -> None:
@@ -307,7 +312,7 @@ def test_missiles_fly_one_at_a_time_fire_es_detonation_and_others_see_them() -> 
 def test_point_object_state_announces_craters_to_standard_dis_simulators() -> None:
     from dynfx.dis import PointObjectState
 
-    tm = TerrainManager(ManagerConfig(*TM, point_objects=True))
+    tm = TerrainManager(ManagerConfig(*TM, point_objects=True), wall=wall)
     at = tm.frame.point_to_ecef((100.0, 200.0, 0.0))
     tm.receive_datagram(
         encode_pdu(Detonation(firing_entity_id=(1, 10, 1), location=at), Header()),
@@ -323,7 +328,7 @@ def test_point_object_state_announces_craters_to_standard_dis_simulators() -> No
     assert pos[0].specific_appearance & 0xFF == diameter and pos[
         0
     ].specific_appearance >> 8 == round(-crater.height[0] * 100)
-    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR))
+    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR), wall=wall)
     p.receive_datagram(encode_pdu(pos[0], Header()), TM_ADDR, 0.0)  # ignored, not dropped
     assert len(p.matrix) == 0 and not p.stats.drops
 
@@ -348,9 +353,9 @@ def test_players_converge_for_any_faults(
     for _ in range(20):
         net.run_for(rng.uniform(0.0, 2.0))
         if rng.random() < 0.5:
-            tm.test_create()
+            tm.create_random_object()
         else:
-            tm.test_delete()
+            tm.delete_newest_object()
     late = player(net, 12)
     net.run_for(150.0)
     assert converged(tm, *ps, late)
@@ -360,7 +365,7 @@ def test_receivers_dead_reckon_a_missile_onto_its_true_flight() -> None:
     from dynfx.dis import EntityState
     from dynfx.terrain.entities import extrapolate
 
-    shooter = Player(PlayerConfig(1, 10, TM, seed=3, auto_fire=True))
+    shooter = Player(PlayerConfig(1, 10, TM, seed=3, auto_fire=True), wall=wall)
     shooter.handle_timer(0.0)  # joins, fires at once
     flight = shooter.flight
     assert flight is not None
@@ -380,7 +385,7 @@ def test_receivers_dead_reckon_a_missile_onto_its_true_flight() -> None:
 def test_reply_id_pages_each_lead_with_the_terrain_manager_and_fit_the_mtu() -> None:
     from dynfx.dis import ReplyId, RequestId
 
-    tm = TerrainManager(ManagerConfig(*TM, max_datagram=200))
+    tm = TerrainManager(ManagerConfig(*TM, max_datagram=200), wall=wall)
     for h in range(60):
         tm.create_modify((2, h))
     tm.datagrams_to_send(0.0)

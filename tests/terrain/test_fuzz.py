@@ -26,6 +26,11 @@ N = 200_000 if os.environ.get("DYNFX_FULL") == "1" else 20_000
 TM_ADDR = ("127.0.0.1", 3000)
 
 
+def wall() -> float:
+    """A fixed wall clock: the DIS timestamps do not matter here."""
+    return 0.0
+
+
 def _seeds() -> list[bytes]:
     h = Header()
     s = SequenceRecord(1, 10, 3)
@@ -47,8 +52,8 @@ def _seeds() -> list[bytes]:
 def test_mutated_datagrams_never_raise_and_are_counted() -> None:
     rng = random.Random(9)
     seeds = _seeds()
-    tm = TerrainManager(ManagerConfig(1, 1))
-    p = Player(PlayerConfig(1, 20, (1, 1), terrain_manager_addr=TM_ADDR))
+    tm = TerrainManager(ManagerConfig(1, 1), wall=wall)
+    p = Player(PlayerConfig(1, 20, (1, 1), terrain_manager_addr=TM_ADDR), wall=wall)
     for i in range(N):
         data = bytearray(rng.choice(seeds))
         for _ in range(rng.randrange(1, 6)):

@@ -17,8 +17,13 @@ from dynfx.terrain.recorder import Recorder, export_pcap, read_matrix
 TM = (1, 1)
 
 
+def wall() -> float:
+    """A fixed wall clock: the DIS timestamps do not matter here."""
+    return 0.0
+
+
 def _tm(db: Path) -> TerrainManager:
-    return TerrainManager(ManagerConfig(*TM), recorder=Recorder(db))
+    return TerrainManager(ManagerConfig(*TM), wall=wall, recorder=Recorder(db))
 
 
 def test_each_change_is_committed_before_its_pdu_is_released(tmp_path: Path) -> None:
@@ -104,3 +109,37 @@ def test_pdu_log_exports_as_pcap_with_the_sent_pdus(tmp_path: Path) -> None:
             assert isinstance(it.pdu, CreateModify)  # type: ignore[union-attr]
             seqs.append(it.pdu.sequence.number)  # type: ignore[union-attr]
     assert seqs == [1, 2, 3, 4, 5]
+
+
+def test_one_round_is_one_commit_through_flush_recorder(tmp_path: Path) -> None:
+    from dynfx.dis import Detonation, Header, encode_pdu
+    from dynfx.terrain.recorder import read_log
+
+    db = tmp_path / "t.db"
+    tm = _tm(db)
+    rec = tm.recorder
+    assert rec is not None
+    for i in range(5):
+        tm.create_modify((1, 10), location=(float(i), 0.0, 0.0))
+    assert rec.commits == 0
+    out = tm.datagrams_to_send(0.0)
+    assert rec.commits == 1 and read_matrix(db).to_json() == tm.matrix.to_json()
+    tm.datagrams_to_send(0.0)
+    assert rec.commits == 1  # nothing new: no empty transaction
+    dets = [
+        encode_pdu(
+            Detonation(firing_entity_id=(1, 11, 1), location=tm.frame.point_to_ecef((x, x, 0.0))),
+            Header(),
+        )
+        for x in (100.0, 200.0, 300.0)
+    ]
+    for d in dets:
+        tm.receive_datagram(d, ("127.0.0.11", 3000), 1.0)
+    tm.flush_recorder()  # the step itself: committed before anything is released
+    assert rec.commits == 2 and len(read_matrix(db).hosts[(1, 11)].by_object) == 3
+    out += tm.datagrams_to_send(1.0)  # taken again: nothing is logged twice
+    assert rec.commits == 2
+    log = list(read_log(db))
+    assert [p.direction for p in log] == ["out"] * 1 + ["in"] * 3 + ["out"]
+    assert [p.data for p in log if p.direction == "in"] == dets
+    assert [p.data for p in log if p.direction == "out"] == [d for d, _ in out]

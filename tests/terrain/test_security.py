@@ -27,6 +27,11 @@ EVIL = ("127.0.0.66", 3000)
 H = Header(exercise_id=1)
 
 
+def wall() -> float:
+    """A fixed wall clock: the DIS timestamps do not matter here."""
+    return 0.0
+
+
 def _forged() -> list[bytes]:
     cm = CreateModify(SequenceRecord(1, 10, 1), 1, 1, 1, (5.0, 5.0, 0.0))
     return [
@@ -38,7 +43,7 @@ def _forged() -> list[bytes]:
 
 
 def test_player_drops_and_counts_terrain_pdus_from_anyone_but_the_terrain_manager() -> None:
-    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR))
+    p = Player(PlayerConfig(1, 20, TM, terrain_manager_addr=TM_ADDR), wall=wall)
     for d in _forged():
         p.receive_datagram(d, EVIL, 0.0)
     assert p.stats.drops["not_terrain_manager"] == 4
@@ -49,7 +54,7 @@ def test_player_drops_and_counts_terrain_pdus_from_anyone_but_the_terrain_manage
 
 
 def test_player_learns_the_terrain_manager_only_from_its_own_reply_id_entry() -> None:
-    p = Player(PlayerConfig(1, 20, TM))
+    p = Player(PlayerConfig(1, 20, TM), wall=wall)
     for d in _forged():  # an impostor whose Reply ID does not lead with the terrain manager
         p.receive_datagram(d, EVIL, 0.0)
     assert p.tm_addr is None and p.stats.drops["not_terrain_manager"] == 4
@@ -62,7 +67,7 @@ def test_player_learns_the_terrain_manager_only_from_its_own_reply_id_entry() ->
 
 
 def test_terrain_manager_drops_terrain_pdus_it_did_not_send() -> None:
-    tm = TerrainManager(ManagerConfig(*TM))
+    tm = TerrainManager(ManagerConfig(*TM), wall=wall)
     for d in _forged():
         tm.receive_datagram(d, EVIL, 0.0)
     assert tm.stats.drops["not_terrain_manager"] == 4
@@ -70,7 +75,7 @@ def test_terrain_manager_drops_terrain_pdus_it_did_not_send() -> None:
 
 
 def test_other_exercise_ids_are_ignored() -> None:
-    tm = TerrainManager(ManagerConfig(*TM, exercise_id=3))
+    tm = TerrainManager(ManagerConfig(*TM, exercise_id=3), wall=wall)
     det = Detonation(
         firing_entity_id=(1, 10, 1), location=tm.frame.point_to_ecef((10.0, 10.0, 0.0))
     )
@@ -85,7 +90,7 @@ def test_other_exercise_ids_are_ignored() -> None:
 def test_a_flood_of_invented_hosts_and_requests_leaves_memory_bounded() -> None:
     n = 20_000 if os.environ.get("DYNFX_FULL") == "1" else 4_000
     cfg = ManagerConfig(*TM, max_hosts=64, max_requesters=32, max_jobs=16)
-    tm = TerrainManager(cfg)
+    tm = TerrainManager(cfg, wall=wall)
     rng = random.Random(1)
     for i in range(n):
         src = (f"127.0.{(i >> 8) & 255}.{i & 255}", 3000 + i % 7)
@@ -103,7 +108,7 @@ def test_a_flood_of_invented_hosts_and_requests_leaves_memory_bounded() -> None:
         tm.receive_datagram(encode_pdu(es, H), src, 0.0)
         tm.receive_datagram(os.urandom(rng.randrange(1, 200)), src, 0.0)  # garbage never raises
     assert len(tm.matrix.hosts) <= 64
-    assert len(tm._requesters) <= 32 and len(tm._jobs) <= 16
+    assert tm.replies.requesters <= 32 and tm.replies.jobs <= 16
     assert len(tm.entities) <= tm.entities.limit
     assert tm.stats.drops["host_table_full"] > 0
     assert tm.stats.drops["request_queue_full"] + tm.stats.drops["requester_table_full"] > 0
@@ -115,7 +120,7 @@ def test_a_flood_of_invented_hosts_and_requests_leaves_memory_bounded() -> None:
 
 def test_replies_to_one_requester_are_rate_limited() -> None:
     cfg = ManagerConfig(*TM, reply_rate=50_000.0, reply_burst=10_000.0)
-    tm = TerrainManager(cfg)
+    tm = TerrainManager(cfg, wall=wall)
     for _ in range(2000):
         tm.create_modify((1, 10))
     tm.datagrams_to_send(0.0)
@@ -133,7 +138,7 @@ def test_replies_to_one_requester_are_rate_limited() -> None:
 
 
 def test_player_survives_garbage_and_bounds_its_entity_table() -> None:
-    p = Player(PlayerConfig(1, 20, TM))
+    p = Player(PlayerConfig(1, 20, TM), wall=wall)
     p.entities.limit = 100
     rng = random.Random(2)
     for i in range(3000):

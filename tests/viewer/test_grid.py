@@ -15,6 +15,11 @@ pytestmark = pytest.mark.gl
 SIZE = (320, 240)
 
 
+def wall() -> float:
+    """A fixed wall clock: the DIS timestamps do not matter here."""
+    return 0.0
+
+
 def _image(path: Path) -> object:
     mpimg = pytest.importorskip("matplotlib.image")
     return mpimg.imread(path)
@@ -43,7 +48,7 @@ def _run(db: Path, shot: Path, *extra: str) -> str:
 
 def test_grid_shows_craters_and_buildings_and_hides_deleted_ones(tmp_path: Path) -> None:
     db = tmp_path / "t.db"
-    tm = TerrainManager(ManagerConfig(1, 1), recorder=Recorder(db))
+    tm = TerrainManager(ManagerConfig(1, 1), wall=wall, recorder=Recorder(db))
     tm.create_modify(
         (1, 10), object_type=1, location=(5500.0, 4500.0, 0.0), length=(-20, 20), width=(-20, 20)
     )

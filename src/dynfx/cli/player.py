@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import time
 from typing import Any
 
 HELP = "a player: fires missiles one at a time, keeps its terrain in step (Request ID / Object)"
@@ -85,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         speed=args.missile_speed,
     )
     transport = UdpTransport(tcfg)
-    engine = Player(config)
+    engine = Player(config, wall=time.time)
 
     def summary() -> dict[str, Any]:
         return {

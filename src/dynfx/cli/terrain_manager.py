@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 from typing import Any
 
@@ -67,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     except UserError:
         transport.close()
         raise
-    engine = TerrainManager(config, recorder=recorder, damage=damage)
+    engine = TerrainManager(config, wall=time.time, recorder=recorder, damage=damage)
 
     def summary() -> dict[str, Any]:
         return {

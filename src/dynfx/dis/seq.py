@@ -1,59 +1,39 @@
-"""16-bit sequence numbers that wrap: serial-number arithmetic (RFC 1982, SERIAL_BITS = 16).
+"""Sequence numbers regarding a host: 16 bits on the wire, wrapping 65535 -> 0.
 
-``seq_lt(a, b)`` is true when b is ahead of a by 1..32767 steps. Two numbers exactly 32768 apart
-are not comparable (RFC 1982 leaves that undefined): neither is less than the other.
+Inside an engine every sequence number is *extended*: an unbounded integer that goes up by one with
+every change regarding that host, so ordering, ranges and holes are plain integer arithmetic. A
+received 16-bit number is unwrapped against the host's newest extended number with serial
+arithmetic (RFC 1982, SERIAL_BITS = 16) made asymmetric: up to ``AHEAD - 1`` (4095) ahead is
+newer, anything else lies behind by its distance back. That is exact as long as every current
+record lies within ``WINDOW`` (61439) changes of the head -- the terrain manager's window policy --
+and a receiver that falls more than 4095 changes behind finds out from the next Reply ID and starts
+that host afresh.
 """
 
 from __future__ import annotations
 
 SERIAL_BITS = 16
 MODULUS = 1 << SERIAL_BITS
-HALF = 1 << (SERIAL_BITS - 1)
+AHEAD = 4096  # how far ahead of the head a received number may be and still count as newer
+WINDOW = MODULUS - AHEAD - 1  # the most changes a host's current records may span (61439)
 
 
-def _check(v: int) -> int:
-    if type(v) is not int or not 0 <= v < MODULUS:
-        from dynfx.dis.errors import FieldError
-
-        raise FieldError(f"sequence number {v!r} is not a 16-bit unsigned integer")
-    return v
+def wire(ext: int) -> int:
+    """The 16-bit wire number of an extended sequence number."""
+    return ext % MODULUS
 
 
-def seq_diff(a: int, b: int) -> int:
-    """Signed steps from a to b, in -32768..32767 (b = a + seq_diff(a, b) mod 2^16)."""
-    d = (_check(b) - _check(a)) % MODULUS
-    return d - MODULUS if d >= HALF else d
+def unwrap(number: int, head: int) -> int:
+    """The extended sequence number nearest ``head`` whose wire value is ``number``.
+
+    Numbers up to 4095 ahead of ``head`` are newer; everything else lies behind ``head``.
+    """
+    ahead = (number - head) % MODULUS
+    if 0 < ahead < AHEAD:
+        return head + ahead
+    return head - ((head - number) % MODULUS)
 
 
-def seq_lt(a: int, b: int) -> bool:
-    """a comes before b."""
-    return 0 < (_check(b) - _check(a)) % MODULUS < HALF
-
-
-def seq_gt(a: int, b: int) -> bool:
-    """a comes after b."""
-    return seq_lt(b, a)
-
-
-def seq_le(a: int, b: int) -> bool:
-    return a == b or seq_lt(a, b)
-
-
-def seq_newer(a: int, b: int) -> bool:
-    """a is newer than b (same as ``seq_gt``)."""
-    return seq_lt(b, a)
-
-
-def seq_next(a: int, n: int = 1) -> int:
-    """The number n steps after a."""
-    return (_check(a) + n) % MODULUS
-
-
-def seq_range(first: int, last: int) -> range | list[int]:
-    """first .. last inclusive, walking forwards across the wrap (empty when last is before first)."""
-    d = seq_diff(first, last)
-    if d < 0:
-        return []
-    if first + d < MODULUS:
-        return range(first, first + d + 1)
-    return [(first + i) % MODULUS for i in range(d + 1)]
+def back_from(number_max: int, number_min: int, ext_max: int) -> int:
+    """The extended start of the serial interval ``[number_min, number_max]`` ending at ``ext_max``."""
+    return ext_max - ((number_max - number_min) % MODULUS)

@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from dynfx.dis import Decoded, Detonation, decode_datagram
+from dynfx.dis.enums import EntityKind
 from dynfx.exercise.blasts import TargetExplosions
 from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.targets import Target
@@ -25,6 +26,7 @@ from dynfx.net.pump import Pump
 from dynfx.net.udp import TransportConfig, UdpTransport
 from dynfx.netsim.faults import FaultInjector, FaultSpec
 from dynfx.sansio import Addr
+from dynfx.terrain.events import Changed, Reconciled
 from dynfx.terrain.player import Player, PlayerConfig
 
 #: Request ID period of the exercise's players: short, so that a lossy exercise settles in seconds
@@ -83,7 +85,7 @@ class ExerciseHost:
             reconcile_interval=RECONCILE_S,
             aim=aim_at(plan, index) if role == "player" else None,
         )
-        self.engine = Player(config)
+        self.engine = Player(config, wall=time.time)
         self.blasts = TargetExplosions(plan.targets, forms, frame=self.engine.frame)
         self.faults = FaultInjector(
             FaultSpec(
@@ -122,9 +124,9 @@ class ExerciseHost:
         self.pump_.poll(timeout)
         now = self.clock()
         while (ev := self.engine.next_event()) is not None:
-            if ev.kind == "changed":
+            if isinstance(ev, Changed):
                 self.last_change = now
-            if ev.kind == "reconciled":
+            elif isinstance(ev, Reconciled):
                 if not self.reconciled_at:  # the catch-up: what it took to get the terrain
                     out = self.engine.stats.pdus_out
                     self.catch_up = {
@@ -152,7 +154,11 @@ class ExerciseHost:
 
     def missiles_in_flight(self) -> int:
         """Munitions (entity kind 2) this host is dead-reckoning now."""
-        return sum(1 for t in self.engine.entities.entities.values() if t.pdu.entity_type[0] == 2)
+        return sum(
+            1
+            for t in self.engine.entities.entities.values()
+            if t.pdu.entity_type[0] == EntityKind.MUNITION
+        )
 
     def close(self) -> None:
         self.transport.close()

@@ -17,14 +17,25 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from dynfx.dis.enums import DetonationResult, Material
 from dynfx.errors import UserError
 
 EntityType = tuple[int, int, int, int, int, int, int]
 
-CRATER_RESULTS = frozenset({3, 4})  # ground impact, ground proximate detonation
+#: detonation results that make a crater at the detonation's location
+CRATER_RESULTS = frozenset(
+    {DetonationResult.GROUND_IMPACT, DetonationResult.GROUND_PROXIMATE_DETONATION}
+)
+#: detonation results that damage the standing object at the detonation's location
 IMPACT_RESULTS = frozenset(
-    {1, 2, 5, 22, 23}
-)  # entity impact/proximate, detonation, environment object
+    {
+        DetonationResult.ENTITY_IMPACT,
+        DetonationResult.ENTITY_PROXIMATE_DETONATION,
+        DetonationResult.DETONATION,
+        DetonationResult.ENVIRONMENT_OBJECT_IMPACT,
+        DetonationResult.ENVIRONMENT_OBJECT_PROXIMATE_DETONATION,
+    }
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +91,19 @@ def _opt_int(v: Any, where: str) -> int | None:
     raise UserError(f"{where}: expected a whole number or '*', got {v!r}")
 
 
+def _int(v: Any, where: str) -> int:
+    if isinstance(v, int) and not isinstance(v, bool):
+        return v
+    raise UserError(f"{where}: expected a whole number, got {v!r}")
+
+
+def _rules(data: dict[str, Any], key: str, source: str) -> list[Any]:
+    rules = data.get(key, [])
+    if not isinstance(rules, list):
+        raise UserError(f"{source}: {key!r} must be a list of rules, got {rules!r}")
+    return rules
+
+
 def _num(v: Any, where: str) -> float:
     if isinstance(v, int | float) and not isinstance(v, bool) and v >= 0:
         return float(v)
@@ -99,7 +123,7 @@ class DamageTable:
         if not isinstance(data, dict):
             raise UserError(f"{source}: expected a JSON object with 'craters' and 'impacts'")
         craters: list[_CraterRule] = []
-        for i, r in enumerate(data.get("craters", [])):
+        for i, r in enumerate(_rules(data, "craters", source)):
             where = f"{source}: craters[{i}]"
             if not isinstance(r, dict):
                 raise UserError(f"{where}: expected an object")
@@ -110,16 +134,18 @@ class DamageTable:
                     _opt_int(r.get("warhead", "*"), where + ".warhead"),
                     _num(r.get("diameter_m"), where + ".diameter_m"),
                     _num(r.get("depth_m"), where + ".depth_m"),
-                    int(_opt_int(r.get("material", 1), where + ".material") or 0),
+                    int(_opt_int(r.get("material", Material.SOIL), where + ".material") or 0),
                 )
             )
         impacts: list[_ImpactRule] = []
-        for i, r in enumerate(data.get("impacts", [])):
+        for i, r in enumerate(_rules(data, "impacts", source)):
             where = f"{source}: impacts[{i}]"
             if not isinstance(r, dict):
                 raise UserError(f"{where}: expected an object")
             before = r.get("from", [])
-            if not isinstance(before, list) or not all(isinstance(b, int) for b in before):
+            if not isinstance(before, list) or not all(
+                isinstance(b, int) and not isinstance(b, bool) for b in before
+            ):
                 raise UserError(f"{where}.from: expected a list of appearance numbers")
             impacts.append(
                 _ImpactRule(
@@ -127,7 +153,7 @@ class DamageTable:
                     _opt_int(r.get("object_type", "*"), where + ".object_type"),
                     _opt_int(r.get("warhead", "*"), where + ".warhead"),
                     frozenset(before),
-                    int(_opt_int(r.get("to"), where + ".to") or 0),
+                    _int(r.get("to"), where + ".to"),
                 )
             )
         return cls(craters, impacts)
@@ -144,6 +170,8 @@ class DamageTable:
             data = json.loads(path.read_text())
         except OSError as exc:
             raise UserError(f"--damage {path}: cannot read ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise UserError(f"--damage {path}: not a text file") from None
         except json.JSONDecodeError as exc:
             raise UserError(f"--damage {path}: not JSON (line {exc.lineno}: {exc.msg})") from None
         user = cls.from_json(data, str(path))

@@ -2,21 +2,23 @@
 
 Engines are sans-IO (h11 / aioquic habits): ``receive_datagram(data, addr, now)``,
 ``datagrams_to_send(now)``, ``next_timer()``, ``handle_timer(now)``, ``next_event()``. They never
-touch a socket or a clock; adapters in :mod:`dynfx.net` move the bytes and pass the time.
+touch a socket or a clock; adapters in :mod:`dynfx.net` move the bytes and pass the time. ``now`` is
+the adapter's clock (monotonic, or a fake one); the wall clock, which DIS timestamps and the
+recorder's PDU log need, is the ``wall`` callable every engine is given when it is made.
 """
 
 from __future__ import annotations
 
-import time
 from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from dynfx.dis import DecodeError, Header, decode_datagram, encode_pdu
+from dynfx.dis.timestamp import from_clock
 from dynfx.sansio import Addr, Outgoing
+from dynfx.terrain.events import Event
 from dynfx.terrain.frame import Frame
-from dynfx.terrain.wire import dis_timestamp
 
 BANDWIDTH_WINDOW_S = 5.0
 MAX_EVENTS = 10_000
@@ -58,14 +60,6 @@ class Stats:
         }
 
 
-@dataclass(frozen=True, slots=True)
-class Event:
-    """Something an engine did or saw, for viewers, logs and tests."""
-
-    kind: str  # "changed", "crater", "reconciled", "launched", "detonated", "dropped", "refused"
-    detail: dict[str, Any]
-
-
 class EngineBase:
     """Counters, events, bundled output and the exercise filter."""
 
@@ -74,11 +68,11 @@ class EngineBase:
         site: int,
         host: int,
         *,
+        wall: Callable[[], float],
         exercise_id: int = 1,
         protocol_version: int = 6,
         max_datagram: int = 1472,
         frame: Frame | None = None,
-        wall: Callable[[], float] = time.time,
     ) -> None:
         self.site = site
         self.host = host
@@ -86,7 +80,7 @@ class EngineBase:
         self.protocol_version = protocol_version
         self.max_datagram = max_datagram
         self.frame = frame or Frame()
-        self.wall = wall
+        self.wall = wall  # seconds since the epoch (time.time, or a fake clock in tests)
         self.stats = Stats()
         self.events: deque[Event] = deque(maxlen=MAX_EVENTS)
         self._out: deque[Outgoing] = deque()
@@ -107,7 +101,7 @@ class EngineBase:
             h = self._header = Header(
                 protocol_version=self.protocol_version,
                 exercise_id=self.exercise_id,
-                timestamp=dis_timestamp(self.wall()),
+                timestamp=from_clock(self.wall()),
             )
         return h
 
@@ -148,8 +142,8 @@ class EngineBase:
             self.stats.traffic(now, len(data))
         return out
 
-    def event(self, kind: str, **detail: Any) -> None:
-        self.events.append(Event(kind, detail))
+    def emit(self, event: Event) -> None:
+        self.events.append(event)
 
     def next_event(self) -> Event | None:
         return self.events.popleft() if self.events else None

@@ -7,12 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dynfx.dis import EntityState
+from dynfx.dis import DeadReckoningAlgorithm, EntityState
 from dynfx.dis.deadreckon import extrapolate as dead_reckon
+from dynfx.dis.enums import EntityAppearance
 from dynfx.terrain.frame import Frame, Vec3
 
 EntityId = tuple[int, int, int]
 TIMEOUT_S = 12.0  # DIS: an entity not heard from for 12 s (2.4 heartbeats of 5 s) is gone
+DEACTIVATED = int(EntityAppearance.DEACTIVATED)  # the Entity State appearance bit (23)
 
 
 @dataclass(slots=True)
@@ -25,8 +27,8 @@ def extrapolate(pdu: EntityState, dt: float) -> Vec3:
     """Dead-reckoned ECEF location ``dt`` seconds after ``pdu`` (IEEE 1278.1 algorithms 1-9 by
     :mod:`dynfx.dis.deadreckon`); an algorithm outside 0-9 from a remote host counts as static."""
     p = pdu.location
-    alg = pdu.dead_reckoning.algorithm
-    if dt <= 0 or not 1 < alg <= 9:
+    alg = int(pdu.dead_reckoning.algorithm)  # a model built here may hold the enum member
+    if dt <= 0 or not DeadReckoningAlgorithm.STATIC < alg <= DeadReckoningAlgorithm.FVB:
         return (float(p[0]), float(p[1]), float(p[2]))
     loc, _ = dead_reckon(
         alg,
@@ -74,7 +76,7 @@ class EntityTable:
         """(entity ID, local ENU position, entity kind) of each entity at ``now``."""
         out: list[tuple[EntityId, Vec3, int]] = []
         for eid, t in self.entities.items():
-            if t.pdu.appearance & (1 << 23):  # deactivated (DIS appearance bit 23)
+            if t.pdu.appearance & DEACTIVATED:
                 continue
             out.append(
                 (

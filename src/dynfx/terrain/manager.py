@@ -4,45 +4,55 @@ answers Request ID and Request Object. Sans-IO; see :mod:`dynfx.terrain.engine`.
 Rules beyond the thesis (docs/terrain.md):
 
 - **Sequence numbers** regarding each owning host go up by one per change, unbounded inside
-  (extended) and 16 bits on the wire. The *window policy* keeps every current record within 65535
-  changes of the head: a record about to fall out is re-announced (refreshed) with a new number,
-  so a 16-bit number always names one change.
+  (extended) and 16 bits on the wire (:mod:`dynfx.dis.seq`). The *window policy* keeps every
+  current record within ``WINDOW`` (61439) changes of the head: a record about to fall out is
+  re-announced (refreshed) with a new number, so a 16-bit number always names one change.
 - **Object IDs** are 16 bits per owning host, 0 meaning "new". A host holds at most 32767 current
   records (tombstones included: half the 16-bit window, so refreshes stay cheap). Fresh IDs are
   handed out 1, 2, 3 ...; when the host's table is full (or fresh IDs ran out) the ID of its oldest
   tombstone is reused -- a Create/Modify newer than the Deletion revives the ID on every host --
   and when no tombstone is left the change is refused and counted (``object_ids_exhausted``).
-- **Recording**: every change goes to the recorder before its PDU is released; the recorder is
-  committed at the start of :meth:`datagrams_to_send`, so nothing reaches the network unrecorded.
+- **Recording**: every change goes to the recorder before its PDU is released; one step,
+  :meth:`TerrainManager.flush_recorder`, logs the datagrams announcing them and commits, and
+  :meth:`datagrams_to_send` takes it before it releases anything, so nothing reaches the network
+  unrecorded.
 - **Replies** are paged (:mod:`dynfx.terrain.wire`) and rate-limited per requester and in total;
-  pending reply jobs are bounded per requester and in total, and requesters are bounded too.
+  pending reply jobs are bounded per requester and in total, and requesters are bounded too
+  (:mod:`dynfx.terrain.replies`).
 """
 
 from __future__ import annotations
 
 import math
 import random
-from collections import OrderedDict, deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
+from itertools import islice
 from typing import Any
 
 from dynfx.dis import (
+    Appearance,
     CreateModify,
     Deletion,
     Detonation,
     EntityState,
+    Material,
+    ObjectType,
+    PduType,
     PointObjectState,
     ReplyId,
     ReplyObject,
     RequestId,
     RequestObject,
 )
+from dynfx.dis.paging import entries_per_pdu, records_per_pdu
 from dynfx.dis.point_object import crater_appearance
+from dynfx.dis.seq import WINDOW, back_from, unwrap, wire
 from dynfx.sansio import Addr, Outgoing
 from dynfx.terrain.damage import CRATER_RESULTS, IMPACT_RESULTS, DamageTable
 from dynfx.terrain.engine import EngineBase
 from dynfx.terrain.entities import EntityTable
+from dynfx.terrain.events import Changed, CraterMade, Refused
 from dynfx.terrain.frame import Frame
 from dynfx.terrain.matrix import (
     _F32X9,
@@ -55,17 +65,19 @@ from dynfx.terrain.matrix import (
     tombstone,
 )
 from dynfx.terrain.recorder import Recorder
-from dynfx.terrain.seqspace import MAX_CURRENT, WINDOW, back_from, unwrap, wire
+from dynfx.terrain.replies import ReplyQueue
 from dynfx.terrain.wire import (
-    entries_per_page,
+    MIN_PAGE_RECORDS,
     heads_entries,
     overlapping_pages,
-    records_per_page,
     to_create_modify,
     to_deletion,
 )
 
 FROM_START = 1  # Request Object minimum 1: "from the first change" (thesis: unknown host -> 1)
+MAX_CURRENT = 32767  # current records per owning host at the terrain manager (half the window)
+#: what ``receive_datagram`` does with a PDU of a class: ``handler(pdu, addr, now)``
+Handler = Callable[[Any, Addr, float], None]
 
 
 @dataclass
@@ -89,51 +101,33 @@ class ManagerConfig:
     seed: int = 0
 
 
-class _Bucket:
-    __slots__ = ("rate", "burst", "tokens", "t")
-
-    def __init__(self, rate: float, burst: float, now: float) -> None:
-        self.rate, self.burst, self.tokens, self.t = rate, burst, burst, now
-
-    def refill(self, now: float) -> None:
-        if now > self.t:
-            self.tokens = min(self.burst, self.tokens + (now - self.t) * self.rate)
-            self.t = now
-
-    def wait(self, n: int) -> float:
-        """Seconds until ``n`` bytes may go (0 when they may go now)."""
-        need = min(n, self.burst) - self.tokens
-        return 0.0 if need <= 0 else need / self.rate
-
-
-@dataclass
-class _Job:
-    dest: Addr
-    pages: deque[Any]  # ReplyId or ReplyObject models still to send
-    name: str
-    head: bytes | None = None  # the next page, encoded (it may wait for the rate limiter)
-
-
 class TerrainManager(EngineBase):
     def __init__(
         self,
         config: ManagerConfig,
         *,
+        wall: Callable[[], float],
         recorder: Recorder | None = None,
         damage: DamageTable | None = None,
         frame: Frame | None = None,
-        wall: Callable[[], float] | None = None,
     ) -> None:
-        kw: dict[str, Any] = {} if wall is None else {"wall": wall}
+        """``wall``: the wall clock (seconds since the epoch) of DIS timestamps and the PDU log."""
         super().__init__(
             config.site,
             config.host,
+            wall=wall,
             exercise_id=config.exercise_id,
             protocol_version=config.protocol_version,
             max_datagram=config.max_datagram,
             frame=frame,
-            **kw,
         )
+        self.records_per_page = records_per_pdu(config.max_datagram)
+        if self.records_per_page < MIN_PAGE_RECORDS:
+            raise ValueError(
+                f"max_datagram {config.max_datagram}: a Reply Object page must hold "
+                f"{MIN_PAGE_RECORDS} records (overlapping pages), so at least 176 bytes"
+            )
+        self.entries_per_page = entries_per_pdu(config.max_datagram)
         self.config = config
         self.recorder = recorder
         self.damage = damage or DamageTable.default()
@@ -144,12 +138,28 @@ class TerrainManager(EngineBase):
             self.next_object_id.update(recorder.load(self.matrix))
         self.entities = EntityTable()
         self._rng = random.Random(config.seed)
-        self._jobs: deque[_Job] = deque()
-        self._requesters: OrderedDict[Addr, tuple[_Bucket, int]] = OrderedDict()
-        self._total = _Bucket(config.total_reply_rate, config.reply_burst * 4, 0.0)
-        self._blocked_until: float | None = None
+        self.replies = ReplyQueue(
+            rate=config.reply_rate,
+            burst=config.reply_burst,
+            total_rate=config.total_reply_rate,
+            max_requesters=config.max_requesters,
+            max_jobs_per_requester=config.max_jobs_per_requester,
+            max_jobs=config.max_jobs,
+        )
         self.craters = 0
         self._refreshing = False
+        self._logged_out = 0  # datagrams queued in self._out already in the PDU log
+        self._handlers: dict[type, Handler] = {
+            Detonation: self._on_detonation,
+            RequestId: self._on_request_id,
+            RequestObject: self._on_request_object,
+            EntityState: self._on_entity_state,
+            # only the terrain manager sends these; anyone else is an impostor or a loop
+            CreateModify: self._on_terrain_pdu,
+            Deletion: self._on_terrain_pdu,
+            ReplyId: self._on_terrain_pdu,
+            ReplyObject: self._on_terrain_pdu,
+        }
 
     # -- changes (thesis sendCM / sendDel) ---------------------------------------------------------
     def _allocate_object_id(self, owner: HostKey) -> int | None:
@@ -163,7 +173,7 @@ class TerrainManager(EngineBase):
             return min(tombs, key=lambda r: r.seq).object_id
         return None
 
-    def _commit_change(self, rec: Record, name: str) -> Record:
+    def _make_change(self, rec: Record, kind: PduType) -> Record:
         hl = self.matrix.add_host(rec.owner)
         assert hl is not None
         applied = hl.apply(rec, self.matrix.max_records)
@@ -171,9 +181,13 @@ class TerrainManager(EngineBase):
             raise AssertionError(f"own change not applied: {applied}")
         if self.recorder is not None:
             self.recorder.record_change(rec, self.next_object_id.get(rec.owner, 1))
-        pdu = to_deletion(rec) if name == "deletion" else to_create_modify(rec)
-        self.send(self.encode(pdu), name, bundle=self.config.bundle)
-        self.event("changed", record=rec, pdu=name)
+        if kind is PduType.DELETION:
+            self.send(self.encode(to_deletion(rec)), "deletion", bundle=self.config.bundle)
+        else:
+            self.send(
+                self.encode(to_create_modify(rec)), "create_modify", bundle=self.config.bundle
+            )
+        self.emit(Changed(rec, kind, applied))
         self._keep_window(rec.owner)
         return rec
 
@@ -196,7 +210,7 @@ class TerrainManager(EngineBase):
             if old is None or hl.head - old.seq < WINDOW:
                 return
             fresh = replace(old, seq=hl.head + 1, time=self.header().timestamp)
-            self._commit_change(fresh, "deletion" if old.deleted else "create_modify")
+            self._make_change(fresh, PduType.DELETION if old.deleted else PduType.CREATE_MODIFY)
             self.stats.pdus_out["refresh"] += 1
 
     def create_modify(
@@ -204,14 +218,14 @@ class TerrainManager(EngineBase):
         owner: HostKey,
         *,
         object_id: int = 0,
-        object_type: int = 1,
-        object_material: int = 1,
+        object_type: int = ObjectType.CRATER,
+        object_material: int = Material.SOIL,
         location: tuple[float, float, float] = (0.0, 0.0, 0.0),
         orientation: tuple[float, float, float] = (0.0, 0.0, 0.0),
         height: tuple[float, float] = (0.0, 0.0),
         length: tuple[float, float] = (0.0, 0.0),
         width: tuple[float, float] = (0.0, 0.0),
-        appearance: int = 1,
+        appearance: int = Appearance.INTACT,
     ) -> Record | None:
         """Create (``object_id`` 0: a fresh ID) or modify an object owned by ``owner``."""
         hl = self.matrix.add_host(owner)
@@ -222,7 +236,7 @@ class TerrainManager(EngineBase):
             oid = self._allocate_object_id(owner)
             if oid is None:
                 self.stats.drops["object_ids_exhausted"] += 1
-                self.event("refused", owner=owner, reason="object_ids_exhausted")
+                self.emit(Refused(owner, "object_ids_exhausted"))
                 return None
             object_id = oid
         elif object_id not in hl.by_object and len(hl) >= self.matrix.max_records:
@@ -243,7 +257,7 @@ class TerrainManager(EngineBase):
             appearance,
             self.header().timestamp,
         )  # fmt: skip  (the f32 fields rounded as the wire rounds them)
-        return self._commit_change(rec, "create_modify")
+        return self._make_change(rec, PduType.CREATE_MODIFY)
 
     def delete(self, owner: HostKey, object_id: int) -> Record | None:
         hl = self.matrix.hosts.get(owner)
@@ -251,17 +265,17 @@ class TerrainManager(EngineBase):
         if hl is None or old is None or old.deleted:
             return None
         rec = tombstone(owner, hl.head + 1, object_id, old.location, self.header().timestamp)
-        return self._commit_change(rec, "deletion")
+        return self._make_change(rec, PduType.DELETION)
 
-    def test_create(self) -> Record | None:
+    def create_random_object(self) -> Record | None:
         """Key ``a``: a test Create/Modify (a building somewhere in the terrain database)."""
         x, y = self._rng.uniform(500, 9500), self._rng.uniform(500, 9500)
         return self.create_modify(
-            self.address, object_type=4, object_material=4, location=(x, y, 0.0),
-            height=(0.0, 12.0), length=(-10.0, 10.0), width=(-8.0, 8.0),
+            self.address, object_type=ObjectType.BUILDING, object_material=Material.CONCRETE,
+            location=(x, y, 0.0), height=(0.0, 12.0), length=(-10.0, 10.0), width=(-8.0, 8.0),
         )  # fmt: skip
 
-    def test_delete(self) -> Record | None:
+    def delete_newest_object(self) -> Record | None:
         """Key ``d``: a test Deletion of the newest object still standing."""
         newest: Record | None = None
         for r in self.matrix.visible():
@@ -270,7 +284,7 @@ class TerrainManager(EngineBase):
         return None if newest is None else self.delete(newest.owner, newest.object_id)
 
     # -- detonations -> damage ----------------------------------------------------------------------
-    def _detonation(self, pdu: Detonation) -> None:
+    def _on_detonation(self, pdu: Detonation, addr: Addr, now: float) -> None:
         owner = (pdu.firing_entity_id[0], pdu.firing_entity_id[1])
         p = self.frame.point_from_ecef(pdu.location)
         if not all(math.isfinite(v) for v in p):
@@ -284,12 +298,13 @@ class TerrainManager(EngineBase):
                 return
             r = c.diameter_m / 2.0
             rec = self.create_modify(
-                owner, object_type=1, object_material=c.material, location=(p[0], p[1], 0.0),
-                height=(-c.depth_m, 0.0), length=(-r, r), width=(-r, r), appearance=1,
+                owner, object_type=ObjectType.CRATER, object_material=c.material,
+                location=(p[0], p[1], 0.0), height=(-c.depth_m, 0.0), length=(-r, r),
+                width=(-r, r), appearance=Appearance.INTACT,
             )  # fmt: skip
             if rec is not None:
                 self.craters += 1
-                self.event("crater", record=rec, rule=c.rule)
+                self.emit(CraterMade(rec, c.rule))
                 if self.config.point_objects:
                     self._point_object(rec, c.diameter_m, c.depth_m, pdu.location)
         elif pdu.detonation_result in IMPACT_RESULTS:
@@ -322,7 +337,7 @@ class TerrainManager(EngineBase):
         """The standing non-crater object whose footprint holds ``p`` (5 m tolerance)."""
         best: Record | None = None
         for r in self.matrix.visible():
-            if r.object_type == 1:
+            if r.object_type == ObjectType.CRATER:
                 continue
             dx, dy = p[0] - r.location[0], p[1] - r.location[1]
             inside = (
@@ -334,27 +349,13 @@ class TerrainManager(EngineBase):
 
     # -- requests -------------------------------------------------------------------------------------
     def _admit_job(self, addr: Addr, now: float) -> bool:
-        entry = self._requesters.get(addr)
-        if entry is None:
-            if len(self._requesters) >= self.config.max_requesters:
-                idle = next((a for a, (_, n) in self._requesters.items() if n == 0), None)
-                if idle is None:
-                    self.stats.drops["requester_table_full"] += 1
-                    return False
-                del self._requesters[idle]
-            entry = (_Bucket(self.config.reply_rate, self.config.reply_burst, now), 0)
-        self._requesters[addr] = entry
-        self._requesters.move_to_end(addr)
-        if (
-            entry[1] >= self.config.max_jobs_per_requester
-            or len(self._jobs) >= self.config.max_jobs
-        ):
-            self.stats.drops["request_queue_full"] += 1
+        refused = self.replies.admit(addr, now)
+        if refused is not None:
+            self.stats.drops[refused] += 1
             return False
-        self._requesters[addr] = (entry[0], entry[1] + 1)
         return True
 
-    def _request_id(self, addr: Addr, now: float) -> None:
+    def _on_request_id(self, pdu: RequestId, addr: Addr, now: float) -> None:
         if not self._admit_job(addr, now):
             return
         heads = [(k, h) for k, h in self.matrix.heads() if h > 0 and k != self.address]
@@ -362,12 +363,12 @@ class TerrainManager(EngineBase):
         # every page starts with the terrain manager's own entry: players recognise it by that,
         # whichever page arrives first
         others = heads_entries(heads)
-        n = entries_per_page(self.max_datagram) - 1
+        n = self.entries_per_page - 1
         pages = [
             ReplyId(entries=tuple(own + others[i : i + n]))
             for i in range(0, max(len(others), 1), n)
         ]
-        self._jobs.append(_Job(addr, deque(pages), "reply_id"))
+        self.replies.add(addr, pages, "reply_id")
 
     def reply_chain(self, pdu: RequestObject) -> tuple[HostKey, list[Record], bool] | None:
         """The records answering ``pdu`` (with brackets when only sequence bounds limit it)."""
@@ -392,7 +393,7 @@ class TerrainManager(EngineBase):
         back = [after] if after is not None else []
         return owner, front + chain + back, True
 
-    def _request_object(self, pdu: RequestObject, addr: Addr, now: float) -> None:
+    def _on_request_object(self, pdu: RequestObject, addr: Addr, now: float) -> None:
         if pdu.min_sequence.owner != pdu.max_sequence.owner:
             self.stats.drops["bad_request"] += 1
             return
@@ -403,80 +404,65 @@ class TerrainManager(EngineBase):
         if not self._admit_job(addr, now):
             return
         _, chain, _ = got
-        pages = overlapping_pages(chain, records_per_page(self.max_datagram))
+        pages = overlapping_pages(chain, self.records_per_page)
         replies = [ReplyObject(records=tuple(to_create_modify(r) for r in p)) for p in pages]
         if not replies:  # a filtered request that nothing matched: say so with an empty reply
             replies = [ReplyObject(records=())]
-        self._jobs.append(_Job(addr, deque(replies), "reply_object"))
+        self.replies.add(addr, replies, "reply_object")
+
+    def _on_entity_state(self, pdu: EntityState, addr: Addr, now: float) -> None:
+        if (pdu.entity_id[0], pdu.entity_id[1]) != self.address:
+            self.entities.update(pdu, now)
+
+    def _on_terrain_pdu(self, pdu: Any, addr: Addr, now: float) -> None:
+        self.stats.drops["not_terrain_manager"] += 1
 
     # -- sans-IO interface ------------------------------------------------------------------------------
     def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
         if self.recorder is not None:
             self.recorder.log(self.wall(), "in", f"{addr[0]}:{addr[1]}", data)
+        handlers = self._handlers
         for _header, pdu in self.decode(data, now):
-            t = type(pdu)
-            if t is Detonation:
-                self._detonation(pdu)
-            elif t is RequestId:
-                self._request_id(addr, now)
-            elif t is RequestObject:
-                self._request_object(pdu, addr, now)
-            elif t is EntityState:
-                if (pdu.entity_id[0], pdu.entity_id[1]) != self.address:
-                    self.entities.update(pdu, now)
-            elif t in (CreateModify, Deletion, ReplyId, ReplyObject):
-                # only the terrain manager sends these; anyone else is an impostor or a loop
-                self.stats.drops["not_terrain_manager"] += 1
+            handler = handlers.get(type(pdu))
+            if handler is not None:
+                handler(pdu, addr, now)
+
+    def flush_recorder(self) -> None:
+        """The one step that makes changes durable: the change datagrams queued for everyone go
+        into the PDU log, and the recorder commits everything queued since the last step in one
+        transaction (``recorder.commits`` counts them). :meth:`datagrams_to_send` takes it before
+        it releases a datagram; taking it again before then logs nothing twice."""
+        if self.recorder is None:
+            return
+        self._flush_bundle()
+        t = self.wall()
+        for data, dest in islice(self._out, self._logged_out, None):
+            if dest is None:
+                self.recorder.log(t, "out", "*", data)
+        self._logged_out = len(self._out)
+        self.recorder.commit()
 
     def datagrams_to_send(self, now: float) -> list[Outgoing]:
         self._flush_bundle()
-        if self.recorder is not None:
-            # the changes and the datagrams announcing them, written before they are sent
-            t = self.wall()
-            for data, dest in self._out:
-                if dest is None:
-                    self.recorder.log(t, "out", "*", data)
-            self.recorder.commit()
-        self._release_replies(now)
+        self.flush_recorder()
+        self.replies.release(now, self.encode, self._send_reply)
+        self._logged_out = 0
         return self._drain(now)
 
-    def _release_replies(self, now: float) -> None:
-        self._blocked_until = None
-        self._total.refill(now)
-        while self._jobs:
-            job = self._jobs[0]
-            bucket, njobs = self._requesters.get(job.dest, (None, 0))
-            if bucket is None:  # pragma: no cover - requesters with jobs are never evicted
-                self._jobs.popleft()
-                continue
-            bucket.refill(now)
-            if job.head is None:
-                job.head = self.encode(job.pages[0])
-            data = job.head
-            wait = max(bucket.wait(len(data)), self._total.wait(len(data)))
-            if wait > 1e-6:  # (float rounding must not turn a deadline into a busy loop)
-                self._blocked_until = now + wait
-                return
-            bucket.tokens -= len(data)
-            self._total.tokens -= len(data)
-            job.pages.popleft()
-            job.head = None
-            if self.recorder is not None and self.config.log_replies:
-                self.recorder.log(self.wall(), "out", f"{job.dest[0]}:{job.dest[1]}", data)
-            self.send(data, job.name, job.dest)
-            if not job.pages:
-                self._jobs.popleft()
-                self._requesters[job.dest] = (bucket, njobs - 1)
+    def _send_reply(self, data: bytes, name: str, dest: Addr) -> None:
+        if self.recorder is not None and self.config.log_replies:
+            self.recorder.log(self.wall(), "out", f"{dest[0]}:{dest[1]}", data)
+        self.send(data, name, dest)
 
     def next_timer(self) -> float | None:
-        return self._blocked_until
+        return self.replies.blocked_until
 
     def handle_timer(self, now: float) -> None:
         self.entities.expire(now)
 
     @property
     def pending_replies(self) -> int:
-        return sum(len(j.pages) for j in self._jobs)
+        return self.replies.pending_pages
 
     def hosts_seen(self) -> Iterable[HostKey]:
         return self.matrix.hosts.keys()

@@ -11,7 +11,7 @@ The thesis kept a doubly linked list per host; we keep its meaning, not its list
 - :meth:`HostMatrix.select` returns the records regarding one host whose sequence number, time and
   location all lie inside a Request Object's bounds (V.B.1 i; the thesis hard-coded time and place).
 
-Sequence numbers here are *extended* integers (:mod:`dynfx.terrain.seqspace`); the engines convert
+Sequence numbers here are *extended* integers (:mod:`dynfx.dis.seq`); the engines convert
 to and from the 16-bit wire values. A tombstone holds only what a Deletion carries (object ID,
 location, sequence number) so that every host stores the same bytes for it whichever PDUs it saw.
 """
@@ -27,13 +27,14 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
-from dynfx.terrain.seqspace import wire
+from dynfx.dis.enums import Appearance
+from dynfx.dis.seq import wire
 
 HostKey = tuple[int, int]  # (site, host)
 Vec3 = tuple[float, float, float]
 Pair = tuple[float, float]
 
-DELETED = 0
+DELETED = Appearance.DELETED
 MAX_OBJECT_ID = 0xFFFF
 _F32 = struct.Struct(">f")
 
@@ -61,7 +62,7 @@ class Record:
     height: Pair = (0.0, 0.0)
     length: Pair = (0.0, 0.0)
     width: Pair = (0.0, 0.0)
-    appearance: int = 1
+    appearance: int = Appearance.INTACT
     time: int = 0
 
     @property

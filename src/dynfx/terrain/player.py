@@ -29,43 +29,51 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dynfx.dis import (
-    BurstDescriptor,
     CreateModify,
-    DeadReckoning,
     Deletion,
     Detonation,
     EntityState,
-    Fire,
-    Marking,
+    Header,
+    PduType,
     ReplyId,
     ReplyObject,
     RequestId,
     RequestObject,
     SequenceRecord,
 )
+from dynfx.dis.paging import entries_per_pdu
+from dynfx.dis.seq import WINDOW, unwrap, wire
 from dynfx.sansio import Addr, Outgoing
 from dynfx.terrain.engine import EngineBase
-from dynfx.terrain.entities import TIMEOUT_S, EntityId, EntityTable
+from dynfx.terrain.entities import DEACTIVATED, TIMEOUT_S, EntityId, EntityTable
+from dynfx.terrain.events import (
+    Changed,
+    Detonated,
+    Launched,
+    Reconciled,
+    Reset,
+    TerrainManagerLearnt,
+)
 from dynfx.terrain.frame import Frame, Vec3
+from dynfx.terrain.intervals import IntervalSet
 from dynfx.terrain.matrix import HostKey, HostMatrix
 from dynfx.terrain.missile import (
-    FUSE_CONTACT,
-    LAUNCHER_TYPE,
-    MISSILE_TYPE,
-    WARHEAD_HE,
     Flight,
-    G,
+    detonation_pdu,
+    fire_pdu,
     launcher_position,
+    launcher_state_pdu,
+    missile_state_pdu,
     plan_flight,
 )
-from dynfx.terrain.seqspace import WINDOW, IntervalSet, unwrap, wire
-from dynfx.terrain.wire import entries_per_page, from_create_modify, from_deletion
+from dynfx.terrain.wire import from_create_modify, from_deletion
 
 FROM_START = 1
 STALE_BEHIND = 1024  # a Reply ID head further behind ours means we lost track: start afresh
 MIN_EXT = -(1 << 62)
 HEARTBEAT_S = 5.0
-DEACTIVATED = 1 << 23
+#: what ``receive_datagram`` does with a PDU of a class: ``handler(pdu, header, addr, now)``
+Handler = Callable[[Any, Header, Addr, float], None]
 
 
 @dataclass
@@ -106,16 +114,20 @@ class HostSync:
 
 
 class Player(EngineBase):
-    def __init__(self, config: PlayerConfig, *, frame: Frame | None = None, **kw: Any) -> None:
+    def __init__(
+        self, config: PlayerConfig, *, wall: Callable[[], float], frame: Frame | None = None
+    ) -> None:
+        """``wall``: the wall clock (seconds since the epoch) of the DIS timestamps it sends."""
         super().__init__(
             config.site,
             config.host,
+            wall=wall,
             exercise_id=config.exercise_id,
             protocol_version=config.protocol_version,
             max_datagram=config.max_datagram,
             frame=frame,
-            **kw,
         )
+        self.entries_per_page = entries_per_pdu(config.max_datagram)
         self.config = config
         self.matrix = HostMatrix(max_hosts=config.max_hosts)
         self.sync: dict[HostKey, HostSync] = {}
@@ -136,6 +148,14 @@ class Player(EngineBase):
         self._es_at: float | None = None
         self._heartbeat_at = 0.0
         self._event_no = 0
+        self._handlers: dict[type, Handler] = {
+            CreateModify: self._on_live,
+            Deletion: self._on_live,
+            ReplyId: self._on_reply_id,
+            ReplyObject: self._on_reply_object,
+            EntityState: self._on_entity_state,
+            Detonation: self._on_detonation,
+        }
 
     # -- reconciliation -------------------------------------------------------------------------------
     def _host(self, key: HostKey, number: int) -> HostSync | None:
@@ -151,7 +171,7 @@ class Player(EngineBase):
         self.matrix.hosts.pop(key, None)
         self.matrix.add_host(key)
         s = self.sync[key] = HostSync(head=number)
-        self.event("reset", host=key)
+        self.emit(Reset(key))
         return s
 
     def _apply(self, s: HostSync, rec_seq: int) -> None:
@@ -159,7 +179,11 @@ class Player(EngineBase):
             s.head = rec_seq
         s.resolved.add(rec_seq, rec_seq)
 
-    def _live(self, pdu: CreateModify | Deletion, header_ts: int, now: float) -> None:
+    def _on_live(
+        self, pdu: CreateModify | Deletion, header: Header, addr: Addr, now: float
+    ) -> None:
+        if not self._from_tm(addr, pdu):
+            return
         key = pdu.sequence.owner
         s = self._host(key, pdu.sequence.number)
         if s is None:
@@ -167,16 +191,18 @@ class Player(EngineBase):
         old_head = s.head
         ext = unwrap(pdu.sequence.number, s.head)
         if isinstance(pdu, CreateModify):
-            rec = from_create_modify(pdu, ext, header_ts)
+            rec, kind = from_create_modify(pdu, ext, header.timestamp), PduType.CREATE_MODIFY
         else:
-            rec = from_deletion(pdu, ext, header_ts)
+            rec, kind = from_deletion(pdu, ext, header.timestamp), PduType.DELETION
         applied = self.matrix.apply(rec)
-        self.event("changed", record=rec, applied=applied.value)
+        self.emit(Changed(rec, kind, applied))
         self._apply(s, ext)
         if ext > old_head + 1 or s.holes():
             self._schedule_repair(now + self.config.repair_delay)
 
-    def _reply_id(self, pdu: ReplyId, now: float) -> None:
+    def _on_reply_id(self, pdu: ReplyId, header: Header, addr: Addr, now: float) -> None:
+        if not self._from_tm(addr, pdu):
+            return
         for e in pdu.entries:
             key = e.owner
             s = self.sync.get(key)
@@ -196,9 +222,11 @@ class Player(EngineBase):
         if any(s.holes() for s in self.sync.values()):
             self._schedule_repair(now)
         else:
-            self.event("reconciled", hosts=len(self.sync))
+            self.emit(Reconciled(len(self.sync)))
 
-    def _reply_object(self, pdu: ReplyObject, now: float) -> None:
+    def _on_reply_object(self, pdu: ReplyObject, header: Header, addr: Addr, now: float) -> None:
+        if not self._from_tm(addr, pdu):
+            return
         recs = pdu.records
         if not recs:
             return
@@ -234,7 +262,7 @@ class Player(EngineBase):
         if not s.holes():
             self.last_reconciled = now
             if not any(h.holes() for h in self.sync.values()):
-                self.event("reconciled", hosts=len(self.sync))
+                self.emit(Reconciled(len(self.sync)))
 
     def _schedule_repair(self, at: float) -> None:
         if self._repair_at is None or at < self._repair_at:
@@ -267,7 +295,7 @@ class Player(EngineBase):
     def request_id(self, now: float) -> None:
         """Thesis sendReqID: each known host's newest sequence number."""
         entries = [SequenceRecord(k[0], k[1], wire(h)) for k, h in self.matrix.heads() if h > 0]
-        n = entries_per_page(self.max_datagram)
+        n = self.entries_per_page
         for i in range(0, max(len(entries), 1), n):
             self.send(
                 self.encode(RequestId(entries=tuple(entries[i : i + n]))),
@@ -279,22 +307,7 @@ class Player(EngineBase):
     def holes(self) -> dict[HostKey, list[tuple[int, int]]]:
         return {k: h for k, s in self.sync.items() if (h := s.holes())}
 
-    # -- missiles ---------------------------------------------------------------------------------------
-    def _eid(self, n: int) -> tuple[int, int, int]:
-        return (self.site, self.host, n)
-
-    def _burst(self) -> BurstDescriptor:
-        return BurstDescriptor(
-            munition_type=MISSILE_TYPE, warhead=WARHEAD_HE, fuse=FUSE_CONTACT, quantity=1, rate=0
-        )
-
-    def _ecef(self, p: Vec3) -> Vec3:
-        return self.frame.point_to_ecef(p)
-
-    def _vec(self, v: Vec3) -> Vec3:
-        x = self.frame.vec_to_ecef(v)
-        return (float(x[0]), float(x[1]), float(x[2]))
-
+    # -- missiles (their PDUs: dynfx.terrain.missile) ------------------------------------------------
     def start_firing(self, now: float) -> None:
         """Key ``end``: periodic firing starts (the first missile now, if the launcher is free)."""
         self.firing = True
@@ -326,109 +339,71 @@ class Player(EngineBase):
         if entity is not None:
             f = replace(f, target_entity=entity)
         self.flight = f
-        fire = Fire(
-            firing_entity_id=self._eid(1),
-            target_entity_id=f.target_entity or (0, 0, 0),
-            munition_id=self._eid(f.number),
-            event_id=self._eid(f.event),
-            location=self._ecef(f.p0),
-            burst_descriptor=self._burst(),
-            velocity=self._vec(f.v0),
-            range=float(((f.target[0] - f.p0[0]) ** 2 + (f.target[1] - f.p0[1]) ** 2) ** 0.5),
-        )
-        self.send(self.encode(fire), "fire")
+        self.send(self.encode(fire_pdu(f, self.address, self.frame)), "fire")
         self._missile_state(now)
-        self.event("launched", number=f.number, target=f.target)
+        self.emit(Launched(f.number, f.target))
         return f
 
     def _missile_state(self, now: float, deactivated: bool = False) -> None:
         f = self.flight
         if f is None:
             return
-        es = EntityState(
-            entity_id=self._eid(f.number),
-            force_id=1,
-            entity_type=MISSILE_TYPE,
-            linear_velocity=self._vec(f.velocity(now)),
-            location=self._ecef(f.position(now)),
-            appearance=DEACTIVATED if deactivated else 0,
-            dead_reckoning=DeadReckoning(
-                algorithm=5, linear_acceleration=self._vec((0.0, 0.0, -G))
-            ),
-            marking=Marking(1, b"MISSILE".ljust(11, b"\0")),
-        )
+        es = missile_state_pdu(f, now, self.address, self.frame, deactivated=deactivated)
         self.send(self.encode(es), "entity_state")
         self._es_at = None if deactivated else now + self.config.es_interval
 
     def _detonate(self, now: float) -> None:
         f = self.flight
         assert f is not None
-        det = Detonation(
-            firing_entity_id=self._eid(1),
-            target_entity_id=f.target_entity or (0, 0, 0),
-            munition_id=self._eid(f.number),
-            event_id=self._eid(f.event),
-            velocity=self._vec(f.velocity(f.lands)),
-            location=self._ecef(f.target),
-            burst_descriptor=self._burst(),
-            detonation_result=1 if f.target_entity else 3,  # entity impact / ground impact
-        )
+        det = detonation_pdu(f, self.address, self.frame)
         self._missile_state(f.lands, deactivated=True)
         self.send(self.encode(det), "detonation")
         self.detonations.append(f.target)
-        self.event("detonated", number=f.number, location=f.target)
+        self.emit(Detonated(f.number, f.target))
         self.flight = None
         if self.firing:
             self._fire_at = max(now, f.launched + self.config.fire_interval)
 
     def _heartbeat(self, now: float) -> None:
-        es = EntityState(
-            entity_id=self._eid(1),
-            force_id=1,
-            entity_type=LAUNCHER_TYPE,
-            location=self._ecef(self.launcher),
-            dead_reckoning=DeadReckoning(algorithm=1),
-            marking=Marking(1, f"LNCH{self.host}".encode()[:11].ljust(11, b"\0")),
-        )
+        es = launcher_state_pdu(self.launcher, self.address, self.frame)
         self.send(self.encode(es), "entity_state")
         self._heartbeat_at = now + HEARTBEAT_S
 
     # -- sans-IO interface -------------------------------------------------------------------------------
     def _from_tm(self, addr: Addr, pdu: Any) -> bool:
+        """Whether ``addr`` speaks for the terrain (Create/Modify, Deletion, Reply ID, Reply
+        Object); the PDU is counted as dropped when it does not."""
         if self.tm_addr is not None:
-            return addr == self.tm_addr
-        if (
+            if addr == self.tm_addr:
+                return True
+        elif (
             type(pdu) is ReplyId
             and pdu.entries
             and pdu.entries[0].owner == tuple(self.config.terrain_manager)
         ):
             self.tm_addr = addr  # learnt: from now on only this address speaks for the terrain
-            self.event("terrain_manager", addr=addr)
+            self.emit(TerrainManagerLearnt(addr))
             return True
+        self.stats.drops["not_terrain_manager"] += 1
         return False
 
+    def _on_entity_state(self, pdu: EntityState, header: Header, addr: Addr, now: float) -> None:
+        if (pdu.entity_id[0], pdu.entity_id[1]) == self.address:
+            return
+        if pdu.appearance & DEACTIVATED:
+            self.entities.remove(tuple(pdu.entity_id))  # type: ignore[arg-type]
+        else:
+            self.entities.update(pdu, now)
+
+    def _on_detonation(self, pdu: Detonation, header: Header, addr: Addr, now: float) -> None:
+        self.entities.remove(tuple(pdu.munition_id))  # type: ignore[arg-type]
+
     def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
+        handlers = self._handlers
         for header, pdu in self.decode(data, now):
-            t = type(pdu)
-            if t in (CreateModify, Deletion, ReplyId, ReplyObject):
-                if not self._from_tm(addr, pdu):
-                    self.stats.drops["not_terrain_manager"] += 1
-                    continue
-                if t is ReplyId:
-                    self._reply_id(pdu, now)
-                elif t is ReplyObject:
-                    self._reply_object(pdu, now)
-                else:
-                    self._live(pdu, header.timestamp, now)
-            elif t is EntityState:
-                if (pdu.entity_id[0], pdu.entity_id[1]) == self.address:
-                    continue
-                if pdu.appearance & DEACTIVATED:
-                    self.entities.remove(tuple(pdu.entity_id))
-                else:
-                    self.entities.update(pdu, now)
-            elif t is Detonation:
-                self.entities.remove(tuple(pdu.munition_id))
+            handler = handlers.get(type(pdu))
+            if handler is not None:
+                handler(pdu, header, addr, now)
 
     def next_timer(self) -> float | None:
         if not self._started:

@@ -91,6 +91,7 @@ class Recorder:
         self._records: list[tuple[Any, ...]] = []
         self._hosts: dict[HostKey, tuple[int, int, int, int]] = {}
         self._log: list[tuple[float, str, str, bytes]] = []
+        self.commits = 0  # transactions written by :meth:`commit`
         try:
             self._lock = open(self.path, "ab")  # noqa: SIM115 - held for the recorder's life
             fcntl.flock(self._lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -180,6 +181,7 @@ class Recorder:
         self._hosts.clear()
         self._log.clear()
         self._dirty = False
+        self.commits += 1
 
     def close(self) -> None:
         try:

@@ -1,7 +1,8 @@
 """Between the host matrix and the dynfx.dis PDU models (no codec here: dynfx.dis encodes).
 
-Also the terrain manager's paging of replies, which is how hole repair stays inside the thesis's
-PDU formats (docs/terrain.md, "Reconciliation"):
+Also the terrain manager's overlapping pages of replies, which is how hole repair stays inside the
+thesis's PDU formats (docs/terrain.md, "Reconciliation"); how many records fit a page is
+:func:`dynfx.dis.paging.records_per_pdu`'s to say:
 
 - a Reply Object answering a Request Object whose only bounds are sequence numbers lists, oldest
   first, the newest current record *before* the requested range, every current record in it, and
@@ -15,18 +16,14 @@ PDU formats (docs/terrain.md, "Reconciliation"):
 
 from __future__ import annotations
 
-import time as _time
 from collections.abc import Sequence
 
 from dynfx.dis import CreateModify, Deletion, SequenceRecord
+from dynfx.dis.seq import wire
 from dynfx.terrain.matrix import HostKey, Record, tombstone
-from dynfx.terrain.seqspace import wire
 
-REPLY_HEAD = 16  # Reply Object: header 12 + padding 2 + count 2
-REPLY_RECORD = 80
-LIST_HEAD = 16  # Request/Reply ID: header 12 + count 2 + padding 2
-LIST_ENTRY = 8
-
+#: overlapping pages share one record with each neighbour, so a page must hold at least two
+MIN_PAGE_RECORDS = 2
 
 _set = object.__setattr__
 
@@ -93,22 +90,17 @@ def from_deletion(pdu: Deletion, seq: int, time: int = 0) -> Record:
     )
 
 
-def records_per_page(max_datagram: int) -> int:
-    """How many 80-byte records one Reply Object may carry within ``max_datagram`` bytes."""
-    return max(2, (max_datagram - REPLY_HEAD) // REPLY_RECORD)
-
-
-def entries_per_page(max_datagram: int) -> int:
-    return max(1, (max_datagram - LIST_HEAD) // LIST_ENTRY)
-
-
 def overlapping_pages(chain: Sequence[Record], per_page: int) -> list[list[Record]]:
     """``chain`` cut into pages of at most ``per_page`` records, neighbours sharing one record."""
+    if per_page < MIN_PAGE_RECORDS:
+        raise ValueError(
+            f"overlapping pages need at least {MIN_PAGE_RECORDS} records a page, got {per_page}"
+        )
     if not chain:
         return []
     pages: list[list[Record]] = []
     i = 0
-    step = max(1, per_page - 1)
+    step = per_page - 1
     while True:
         pages.append(list(chain[i : i + per_page]))
         if i + per_page >= len(chain):
@@ -118,10 +110,3 @@ def overlapping_pages(chain: Sequence[Record], per_page: int) -> list[list[Recor
 
 def heads_entries(heads: Sequence[tuple[HostKey, int]]) -> list[SequenceRecord]:
     return [SequenceRecord(k[0], k[1], wire(h)) for k, h in heads]
-
-
-def dis_timestamp(now_wall: float | None = None) -> int:
-    """A relative DIS timestamp (bits 31..1: time past the hour in 3600/2^31 s units, bit 0 = 0)."""
-    t = (_time.time() if now_wall is None else now_wall) % 3600.0
-    units = int(t * (2**31) / 3600.0) & 0x7FFFFFFF
-    return units << 1

@@ -21,6 +21,8 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from dynfx.dis import Appearance, ObjectType
+from dynfx.dis.enums import EntityKind
 from dynfx.terrain.frame import WORLD_SIZE
 from dynfx.terrain.manager import TerrainManager
 from dynfx.terrain.player import Player
@@ -63,15 +65,16 @@ def destructible_shapes(records: Sequence[Any]) -> list[Shape]:
     for r in records:
         size = max(abs(r.length[1] - r.length[0]), abs(r.width[1] - r.width[0])) / 2.0
         radius = max(size * 6.0, MIN_ICON_M)
-        if r.appearance >= 6:
+        crater = r.object_type == ObjectType.CRATER
+        if r.appearance >= Appearance.DESTROYED:
             colour = DESTROYED
-        elif r.appearance >= 2:
+        elif r.appearance >= Appearance.DAMAGED:
             colour = DAMAGED
         else:
-            colour = CRATER if r.object_type == 1 else BUILDING
+            colour = CRATER if crater else BUILDING
         out.append(
             (
-                "disc" if r.object_type == 1 else "square",
+                "disc" if crater else "square",
                 r.location[0],
                 r.location[1],
                 radius,
@@ -86,9 +89,9 @@ def entity_shapes(
 ) -> list[Shape]:
     out: list[Shape] = list(own)
     for _eid, p, kind in entities:
-        if kind == 2:
+        if kind == EntityKind.MUNITION:
             out.append(("diamond", p[0], p[1], MIN_ICON_M * 0.9, MISSILE))
-        elif kind == 1:
+        elif kind == EntityKind.PLATFORM:
             out.append(("triangle", p[0], p[1], MIN_ICON_M * 1.3, LAUNCHER))
         else:
             out.append(("square", p[0], p[1], MIN_ICON_M * 0.6, OTHER))
@@ -273,10 +276,10 @@ class GridTool(Tool):
         msg = None
         if isinstance(e, TerrainManager):
             if key == "a":
-                r = e.test_create()
+                r = e.create_random_object()
                 msg = f"test Create/Modify: object {r.object_id} seq {r.seq}" if r else "table full"
             elif key == "d":
-                r = e.test_delete()
+                r = e.delete_newest_object()
                 msg = (
                     f"test Deletion: object {r.object_id} seq {r.seq}" if r else "nothing to delete"
                 )

@@ -97,3 +97,17 @@ def test_euler_round_trip() -> None:
 def test_bad_algorithm_is_local_misuse() -> None:
     with pytest.raises(ValueError):
         extrapolate(10, (0, 0, 0), (0, 0, 0), (0, 0, 0), dt=1.0)
+
+
+def test_an_enum_member_is_an_algorithm() -> None:
+    """Models built in-process hold DeadReckoningAlgorithm members (the default is one); they were
+    once refused as 'not 0-9', which crashed the entity table on its own Entity State PDUs."""
+    from dynfx.dis.enums import DeadReckoningAlgorithm
+
+    args = ((0, 0, 0), (0, 0, 0), (10.0, 0, 0))
+    by_enum = extrapolate(DeadReckoningAlgorithm.FPW, *args, dt=2.0)
+    by_int = extrapolate(2, *args, dt=2.0)
+    assert np.array_equal(by_enum[0], by_int[0]) and by_enum[0][0] == 20.0
+    for bad in (True, 2.0):
+        with pytest.raises(ValueError):
+            extrapolate(bad, *args, dt=1.0)  # type: ignore[arg-type]

@@ -146,8 +146,10 @@ def extrapolate(
     angular_velocity : (3,) or (n, 3) float
         rad/s about the body axes.
     """
-    if type(algorithm) is not int or not 0 <= algorithm <= 9:
+    # an int or an enum member (DeadReckoningAlgorithm), never a bool or a float
+    if not isinstance(algorithm, int) or isinstance(algorithm, bool) or not 0 <= algorithm <= 9:
         raise FieldError(f"dead reckoning: algorithm {algorithm!r} is not 0-9")
+    algorithm = int(algorithm)
     p0 = np.asarray(location, dtype=np.float64)
     o0 = np.asarray(orientation, dtype=np.float64)
     v = np.asarray(velocity, dtype=np.float64)

@@ -11,8 +11,9 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable
 
-from dynfx.net.udp import Addr, UdpTransport
+from dynfx.net.udp import UdpTransport
 from dynfx.netsim.faults import FaultInjector
+from dynfx.sansio import Addr
 
 
 class FaultyTransport:

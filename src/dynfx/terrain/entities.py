@@ -27,7 +27,7 @@ def extrapolate(pdu: EntityState, dt: float) -> Vec3:
     """Dead-reckoned ECEF location ``dt`` seconds after ``pdu`` (IEEE 1278.1 algorithms 1-9 by
     :mod:`dynfx.dis.deadreckon`); an algorithm outside 0-9 from a remote host counts as static."""
     p = pdu.location
-    alg = int(pdu.dead_reckoning.algorithm)  # a model built here may hold the enum member
+    alg = pdu.dead_reckoning.algorithm
     if dt <= 0 or not DeadReckoningAlgorithm.STATIC < alg <= DeadReckoningAlgorithm.FVB:
         return (float(p[0]), float(p[1]), float(p[2]))
     loc, _ = dead_reckon(

@@ -49,6 +49,10 @@ def test_short_exercise_offscreen_converges_and_shows_every_effect(tmp_path: Pat
         "6",
         "--late-join",
         "4",
+        # every player's even shots go at targets, its odd ones make craters: at the default 3 s a
+        # player that starts 4 s late on a loaded machine fires only its target shot in 10 s
+        "--fire-interval",
+        "2",
         "--size",
         "320x180",
         "--address-base",

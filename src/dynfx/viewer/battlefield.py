@@ -40,7 +40,7 @@ from dynfx.clouds.atmosphere import (
     move_layer,
 )
 from dynfx.clouds.cloudfile import CloudDesign
-from dynfx.dis.enums import ObjectType
+from dynfx.dis.enums import EntityKind, ObjectType
 from dynfx.exercise.blasts import TargetExplosions
 from dynfx.exercise.plan import ExercisePlan
 from dynfx.terrain.frame import WORLD_SIZE
@@ -54,9 +54,6 @@ from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.winds.population import CloudState, puff_positions, step
 from dynfx.winds.scenario import Scenario
 
-#: DIS entity kind of a munition (IEEE 1278.1 entity type, first field); dis.enums has no
-#: EntityKind enumeration yet
-MUNITION_KIND = 2
 Vec3 = tuple[float, float, float]
 EntityId = tuple[int, int, int]  # site, application, entity
 ObjectKey = tuple[tuple[int, int], int]  # a destructible entity: (owner site, host), object ID
@@ -330,7 +327,7 @@ class BattlefieldTool(Tool):
         now = self.host.clock()
         seen: set[EntityId] = set()
         for eid, pos, kind in engine.entities.positions(now, engine.frame):
-            if kind != MUNITION_KIND:  # launchers are drawn by nobody (they are far away)
+            if kind != EntityKind.MUNITION:  # launchers are drawn by nobody (they are far away)
                 continue
             seen.add(eid)
             node = self._missiles.get(eid)

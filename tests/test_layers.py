@@ -131,6 +131,21 @@ def test_allowed_imports_pass(tmp_path: Path) -> None:
     assert violations(root) == []
 
 
+def talks_or_exits(tree: ast.AST) -> list[int]:
+    """Lines that print, write to the standard streams, exit the process or raise SystemExit."""
+    lines = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            call = ast.unparse(node.func)
+            if call in ("print", "exit", "quit", "sys.exit", "os._exit", "os.abort") or (
+                call.startswith(("sys.stdout.", "sys.stderr.")) and call.endswith("write")
+            ):
+                lines.append(node.lineno)
+        elif isinstance(node, ast.Raise) and "SystemExit" in ast.unparse(node):
+            lines.append(node.lineno)
+    return lines
+
+
 def test_only_cli_prints_and_exits() -> None:
     """Lower layers report through return values, events and exceptions; cli talks to people."""
     found = []
@@ -138,16 +153,25 @@ def test_only_cli_prints_and_exits() -> None:
         rel = path.relative_to(SRC)
         if rel.parts[0] in ("cli", "__main__.py"):
             continue
-        for node in ast.walk(ast.parse(path.read_text(), str(path))):
-            if isinstance(node, ast.Call):
-                f = node.func
-                if (isinstance(f, ast.Name) and f.id in ("print", "exit", "quit")) or (
-                    isinstance(f, ast.Attribute)
-                    and f.attr == "exit"
-                    and isinstance(f.value, ast.Name)
-                    and f.value.id in ("sys", "os")
-                ):
-                    found.append(f"{rel}:{node.lineno}")
-            elif isinstance(node, ast.Raise) and "SystemExit" in ast.unparse(node):
-                found.append(f"{rel}:{node.lineno}")
+        found += [f"{rel}:{n}" for n in talks_or_exits(ast.parse(path.read_text(), str(path)))]
     assert not found, found
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "print('done')",
+        "sys.exit(2)",
+        "os._exit(1)",
+        "sys.stderr.write('error')",
+        "sys.stdout.buffer.write(b'x')",
+        "raise SystemExit(1)",
+    ],
+)
+def test_the_talk_check_sees_each_way_out(line: str) -> None:
+    assert talks_or_exits(ast.parse(f"def f():\n    {line}\n")) == [2]
+
+
+def test_the_talk_check_lets_files_and_loggers_be() -> None:
+    code = "def f(fh, log):\n    fh.write('x')\n    log.info('y')\n    return sys.exit\n"
+    assert talks_or_exits(ast.parse(code)) == []

@@ -11,9 +11,8 @@ from typing import Any
 
 import pytest
 
-from dynfx.cli import COMMANDS, main
+from dynfx.cli import COMMANDS, HIDDEN, main
 
-HIDDEN = ("exercise-host", "relay")
 VISIBLE = [c for c in COMMANDS if c not in HIDDEN]
 
 
@@ -42,7 +41,7 @@ def test_help_lists_every_command_but_the_hidden_ones(cli: Callable[..., Any]) -
         assert name not in r.stdout
 
 
-@pytest.mark.parametrize("name", HIDDEN)
+@pytest.mark.parametrize("name", sorted(HIDDEN))
 def test_hidden_commands_still_run(name: str, help_of: Callable[..., str]) -> None:
     assert "--" in help_of(name)
 
@@ -50,7 +49,13 @@ def test_hidden_commands_still_run(name: str, help_of: Callable[..., str]) -> No
 def test_an_unknown_command_is_a_usage_error(
     cli: Callable[..., Any], usage_error: Callable[..., str]
 ) -> None:
-    usage_error(cli("nonsense"), "invalid choice: 'nonsense'")
+    err = usage_error(cli("nonsense"), "unknown command 'nonsense'", "cloudmodeler")
+    for name in HIDDEN:
+        assert name not in err
+
+
+def test_the_hidden_commands_are_exactly_the_internal_processes() -> None:
+    assert {"exercise-host", "relay"} == HIDDEN and HIDDEN <= set(COMMANDS)
 
 
 def test_every_command_has_its_own_test_file() -> None:

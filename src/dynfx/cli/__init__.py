@@ -27,10 +27,11 @@ COMMANDS: dict[str, str] = {
     "cloud": "cloud",
     "terrain": "terrain",
     "explodable": "explodable",
-    # hidden: internal processes, not in the help listing
     "exercise-host": "exercise_host",
     "relay": "relay",
 }
+#: internal processes: they run, but neither the help listing nor an error message names them
+HIDDEN = frozenset({"exercise-host", "relay"})
 
 
 def _load(name: str) -> ModuleType | None:
@@ -57,8 +58,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
             sub.add_parser(name, help="(not built yet)")
             continue
         text = getattr(module, "HELP", None)
-        # a module whose HELP is None is hidden: argparse lists only choices given a help text
-        p = sub.add_parser(name, help=text, description=text) if text else sub.add_parser(name)
+        if name in HIDDEN:  # argparse lists only the choices given a help text
+            p = sub.add_parser(name, description=text)
+        else:
+            p = sub.add_parser(name, help=text, description=text)
         module.add_arguments(p)
         p.set_defaults(_module=module)
     return parser
@@ -70,6 +73,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     first = next((a for a in args_list if not a.startswith("-")), None)
     only = first if first in COMMANDS else None
     parser = build_parser(only)
+    if first is not None and only is None:  # argparse's own message would list the hidden ones
+        visible = ", ".join(c for c in COMMANDS if c not in HIDDEN)
+        parser.error(f"unknown command {first!r} (choose from {visible})")
     args = parser.parse_args(args_list)
     module = getattr(args, "_module", None)
     if module is None:

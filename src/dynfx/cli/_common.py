@@ -1,6 +1,7 @@
-"""What the networked subcommands share: their command-line options, and the process plumbing
+"""What the subcommands share: the networked tools' command-line options, the process plumbing
 around an engine (the stop flag for SIGTERM, atomic JSON dumps, the run loop headless or in the
-grid view). Application layer: it may import every package below it."""
+grid view), and the exercise's target forms, loaded here so that the exercise layer never imports
+the viewer. Application layer: it may import every package below it."""
 
 from __future__ import annotations
 
@@ -11,11 +12,15 @@ import signal
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dynfx.errors import UserError
 from dynfx.net.udp import MODES, TransportConfig, parse_addr
 from dynfx.sansio import Addr
+
+if TYPE_CHECKING:  # the networked tools' start-up never pays for these
+    from dynfx.exercise.plan import ExercisePlan
+    from dynfx.explosions.form import ExplodableForm
 
 
 def add_transport_arguments(parser: argparse.ArgumentParser) -> None:
@@ -107,13 +112,23 @@ def parse_host_key(text: str, flag: str) -> tuple[int, int]:
     return site, host
 
 
-def write_json(path: Path, doc: Any) -> None:
+def write_json(path: Path, doc: Any, indent: int | None = 1) -> None:
     """Write ``doc`` to ``path`` atomically (a reader never sees half a file)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     with os.fdopen(fd, "w") as fh:
-        json.dump(doc, fh, indent=1)
-        fh.write("\n")
+        json.dump(doc, fh, indent=indent)
+        if indent is not None:
+            fh.write("\n")
     os.replace(tmp, path)
+
+
+def load_forms(plan: ExercisePlan) -> dict[str, ExplodableForm]:
+    """Each target model converted once to the explodable form (Panda3D loads the file)."""
+    from dynfx.viewer.models import load_explodable
+
+    return {
+        m: load_explodable(m, on_warning=lambda w: None) for m in {t.model for t in plan.targets}
+    }
 
 
 class StopFlag:

@@ -170,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
         args.offscreen = True
     design, scenario = _clouds(args, plan.seed) if not args.no_view else (None, None)
 
-    from dynfx.cli.exercise_host import load_forms
+    from dynfx.cli._common import load_forms
     from dynfx.exercise.orchestrator import Exercise
 
     def say(text: str) -> None:

@@ -12,18 +12,8 @@ from pathlib import Path
 
 from dynfx.errors import UserError
 from dynfx.exercise.plan import ExercisePlan
-from dynfx.explosions.form import ExplodableForm
 
-HELP = None  # internal: started by `dynfx exercise`, not by a person
-
-
-def load_forms(plan: ExercisePlan) -> dict[str, ExplodableForm]:
-    """Each target model converted once to the explodable form (Panda3D loads the file)."""
-    from dynfx.viewer.models import load_explodable
-
-    return {
-        m: load_explodable(m, on_warning=lambda w: None) for m in {t.model for t in plan.targets}
-    }
+HELP = "one player process of dynfx exercise (internal: the exercise starts it)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from dynfx.cli._common import StopFlag, write_json
+    from dynfx.cli._common import StopFlag, load_forms, write_json
     from dynfx.exercise.host import ExerciseHost
 
     if not args.summary.parent.is_dir():

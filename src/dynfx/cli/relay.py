@@ -11,7 +11,7 @@ import argparse
 import time
 from pathlib import Path
 
-HELP = None  # internal: a test tool
+HELP = "a fault-injecting UDP relay between real processes (internal: for tests and benchmarks)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,5 +67,5 @@ def run(args: argparse.Namespace) -> int:
     finally:
         relay.transport.close()
     if args.stats:
-        write_json(args.stats, relay.stats())
+        write_json(args.stats, relay.stats(), indent=None)  # one line, as it always was
     return 0

@@ -19,6 +19,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import IO, Any
 
+from dynfx.sansio import Addr
+
 PCAP_MAGICS = {
     b"\xd4\xc3\xb2\xa1": ("<", 1e-6),
     b"\xa1\xb2\xc3\xd4": (">", 1e-6),
@@ -50,8 +52,8 @@ class CapturedDatagram:
     frame: int
     time: float
     payload: bytes
-    src: tuple[str, int] | None = None
-    dst: tuple[str, int] | None = None
+    src: Addr | None = None
+    dst: Addr | None = None
 
 
 @dataclass
@@ -150,9 +152,7 @@ def _add_frame(cap: Capture, frame: int, time: float, buf: bytes, linktype: int)
     cap.datagrams.append(CapturedDatagram(frame, time, payload, src, dst))
 
 
-def _udp_payload(
-    buf: bytes, linktype: int
-) -> tuple[bytes, tuple[str, int], tuple[str, int], str] | None:
+def _udp_payload(buf: bytes, linktype: int) -> tuple[bytes, Addr, Addr, str] | None:
     import socket
 
     import dpkt
@@ -199,7 +199,6 @@ def _ipv4_checksum(header: bytes) -> int:
     return ~s & 0xFFFF
 
 
-Endpoint = tuple[str, int]
 LOOPBACK = "127.0.0.1"
 
 
@@ -238,7 +237,7 @@ def frame_for(
 
 def write_pcap(
     out: IO[bytes],
-    datagrams: Iterable[tuple[float, bytes] | tuple[float, bytes, Endpoint, Endpoint]],
+    datagrams: Iterable[tuple[float, bytes] | tuple[float, bytes, Addr, Addr]],
     port: int = DEFAULT_PORT,
 ) -> int:
     """Write a pcap of ``(time, payload)`` or ``(time, payload, source, destination)`` datagrams

@@ -14,12 +14,13 @@ from pathlib import Path
 
 from dynfx.errors import UserError
 from dynfx.exercise.report import Datagram
+from dynfx.sansio import Addr
 
 
 class CaptureTap:
     """Bind ``address`` and record every datagram received, stamped relative to ``t0``."""
 
-    def __init__(self, address: tuple[str, int], t0: float) -> None:
+    def __init__(self, address: Addr, t0: float) -> None:
         self.address = address
         self.t0 = t0
         self.datagrams: list[Datagram] = []

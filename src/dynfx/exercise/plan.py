@@ -15,6 +15,7 @@ from typing import Any
 
 from dynfx.errors import UserError
 from dynfx.exercise.targets import Target
+from dynfx.sansio import Addr
 
 #: The site ID every dynfx host of an exercise uses; host IDs are 1 (terrain manager), 2.. players.
 SITE = 1
@@ -85,20 +86,20 @@ class ExercisePlan:
         return str(ipaddress.IPv4Address(self.address_base) + offset)
 
     @property
-    def terrain_manager(self) -> tuple[str, int]:
+    def terrain_manager(self) -> Addr:
         return (self._address(0), self.port)
 
-    def player(self, index: int) -> tuple[str, int]:
+    def player(self, index: int) -> Addr:
         """Address of player ``index`` (0-based); the last player is the late joiner."""
         return (self._address(1 + index), self.port)
 
     @property
-    def view(self) -> tuple[str, int]:
+    def view(self) -> Addr:
         """The battlefield view: a passive host that draws everything it hears."""
         return (self._address(1 + self.players), self.port)
 
     @property
-    def tap(self) -> tuple[str, int]:
+    def tap(self) -> Addr:
         """The capture tap: hears every datagram (it is in every peer list) and writes the pcap."""
         return (self._address(2 + self.players), self.port)
 
@@ -111,7 +112,7 @@ class ExercisePlan:
             return 2 + self.players
         raise ValueError(role)
 
-    def peers(self) -> list[tuple[str, int]]:
+    def peers(self) -> list[Addr]:
         """Every host's address (each host sends to all but itself; unicast transport)."""
         return (
             [self.terrain_manager]

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from dynfx.sansio import Addr
+
 #: Ethernet II framing around one UDP/IPv4 datagram as it occupies the wire: 8 preamble + SFD,
 #: 14 MAC header, 20 IPv4, 8 UDP, 4 FCS, 12 inter-frame gap. The thesis measured utilisation of a
 #: 10 Mbit/s Ethernet; counting the whole slot a frame takes is what that utilisation means.
@@ -28,8 +30,8 @@ class Datagram:
     """One captured datagram: wall time (s since the exercise start), source, destination, payload."""
 
     t: float
-    src: tuple[str, int]
-    dst: tuple[str, int]
+    src: Addr
+    dst: Addr
     payload: bytes
 
 

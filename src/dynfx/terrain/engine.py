@@ -105,9 +105,6 @@ class EngineBase:
             )
         return h
 
-    def new_batch(self) -> None:
-        self._header = None
-
     def encode(self, pdu: Any) -> bytes:
         return encode_pdu(pdu, self.header())
 

@@ -27,6 +27,7 @@ from dynfx.dis import (
 from dynfx.dis.enums import EntityKind, ForceId
 from dynfx.terrain.entities import DEACTIVATED
 from dynfx.terrain.frame import WORLD_SIZE, Frame, Vec3
+from dynfx.terrain.matrix import HostKey
 
 G = 9.80665
 # munition, other domain, USA, guided, ... (damage table: guided HE)
@@ -97,7 +98,6 @@ def plan_flight(
 
 
 # -- the PDUs of a flight ----------------------------------------------------------------------------
-HostKey = tuple[int, int]
 ASCII = 1  # marking character set
 
 

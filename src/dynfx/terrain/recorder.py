@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from dynfx.errors import UserError
+from dynfx.sansio import Addr
 from dynfx.terrain.matrix import HostKey, HostMatrix, Record
 
 SCHEMA_VERSION = 1
@@ -239,7 +240,7 @@ def read_log(path: Path) -> Iterator[LoggedPdu]:
         db.close()
 
 
-def _addr(text: str, port: int) -> tuple[str, int]:
+def _addr(text: str, port: int) -> Addr:
     host, _, p = text.rpartition(":")
     try:
         return (host, int(p)) if host else ("255.255.255.255", port)
@@ -253,7 +254,7 @@ def export_pcap(path: Path, out: IO[bytes], *, own: str = "127.0.0.1:3000") -> i
 
     me = _addr(own, 3000)
 
-    def frames() -> Iterator[tuple[float, bytes, tuple[str, int], tuple[str, int]]]:
+    def frames() -> Iterator[tuple[float, bytes, Addr, Addr]]:
         for p in read_log(path):
             peer = _addr(p.peer, 3000) if p.peer != "*" else ("255.255.255.255", 3000)
             src, dst = (peer, me) if p.direction == "in" else (me, peer)

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
+from dynfx.explosions.batch import ExplosionBatch
 from dynfx.explosions.form import GeoSet, Primitive, convert
 from dynfx.explosions.physical import (
     EventId,
-    ExplosionBatch,
     PhysicalParams,
     advance_to,
     detonate,

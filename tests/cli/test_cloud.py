@@ -71,14 +71,25 @@ def test_texture_writes_a_png_that_decodes_to_the_puff_texture(
     np.testing.assert_array_equal(img, puff_texture())
 
 
-def test_texture_default_is_the_shipped_asset() -> None:
-    # without PATH it rewrites the viewers' asset: check the target rather than rewrite it
+def test_texture_default_is_the_shipped_asset(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Without PATH it rewrites the asset the viewers load (the write is caught, not done), and the
+    committed asset is exactly what it would write."""
     from PIL import Image
 
-    import dynfx
+    import dynfx.clouds.texture
+    from dynfx.cli import main
+    from dynfx.viewer.puffs import ASSETS
 
-    asset = Path(dynfx.__file__).resolve().parent / "viewer" / "assets" / "puff.png"
-    np.testing.assert_array_equal(np.asarray(Image.open(asset)), puff_texture())
+    written: list[Path] = []
+    monkeypatch.setattr(
+        dynfx.clouds.texture, "write_png", lambda image, path: written.append(Path(path)) or path
+    )
+    assert main(["cloud", "texture"]) == 0
+    assert written == [ASSETS / "puff.png"]
+    assert capsys.readouterr().out.strip() == str(ASSETS / "puff.png")
+    np.testing.assert_array_equal(np.asarray(Image.open(written[0])), puff_texture())
 
 
 @pytest.mark.parametrize("where", ["folder", "under-a-file"])

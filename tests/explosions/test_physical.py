@@ -14,11 +14,11 @@ import pytest
 from dynfx.explosions.form import ExplodableForm, GeoSet, Primitive, convert
 from dynfx.explosions.physical import (
     EventId,
-    ExplosionBatch,
     FragmentState,
     PhysicalParams,
     advance_to,
     detonate,
+    flight_step,
     rubble,
     step,
     uniforms,
@@ -175,30 +175,18 @@ def test_many_explosions_at_once_are_independent() -> None:
     assert len({digest(s) for s in together}) == 5
 
 
-def test_a_batch_steps_each_explosion_bit_for_bit_as_alone() -> None:
-    form = grid_form(5)
+@pytest.mark.parametrize("expired", [False, True])
+def test_flight_step_leaves_its_arguments_unchanged(expired: bool) -> None:
+    form = grid_form(4)
     p = PhysicalParams()
-    batch = ExplosionBatch(p)
-    starts = [0.0, 0.25, 0.5, 1.0]
-    handles = [
-        batch.add(detonate(form, (0, -1, 1), EventId(1, 1, k), p, time=t0))
-        for k, t0 in enumerate(starts)
-    ]
-    for t in np.arange(1, 61) / 30:  # two seconds at 30 frames/s
-        batch.advance_to(float(t))
-    for k, (h, t0) in enumerate(zip(handles, starts, strict=True)):
-        alone = advance_to(p, detonate(form, (0, -1, 1), EventId(1, 1, k), p, time=t0), 2.0)
-        got = batch.state(h)
-        assert got.step == alone.step
-        assert digest(got) == digest(alone)
-    assert batch.num_fragments == 4 * form.num_fragments
-    pose = batch.pose(handles[2])
-    assert np.array_equal(pose.centres, batch.state(handles[2]).centres)
-    # an explosion joining late catches up to the batch's time
-    late = detonate(form, (0, -1, 1), EventId(1, 1, 9), p, time=0.5)
-    h = batch.add(late)
-    alone = advance_to(p, late, 2.0)
-    assert digest(batch.state(h)) == digest(alone)
+    s = detonate(form, (0, -1, 1), EVENT, p, ground_z=0.0)
+    ground = np.where(np.arange(len(s.centres)) % 2 == 0, 10.0, -10.0)  # half hit the ground
+    args = (s.centres, s.velocities, s.spins, s.spin_steps, s.orientations, s.normals)
+    before = [a.copy() for a in args]
+    x, _, _, _, _, stop = flight_step(p, *args, ground, expired)
+    assert all(np.array_equal(a, b) for a, b in zip(args, before, strict=True))
+    assert stop.all() if expired else not stop[1::2].any()
+    assert (x[0::2, 2] >= 10.0).all()  # lifted onto the ground
 
 
 @pytest.mark.parametrize("x", [1e-6, 0.001, 0.5, 1.0, 5.0, 27.0, 1e3, 1e6])

@@ -47,7 +47,13 @@ def test_player_timestamps_are_dis_timestamps_of_its_wall_clock() -> None:
     assert stamps == {from_clock(WALL)}  # the same time past the hour
 
 
-def test_the_engines_read_the_wall_clock_they_are_given_and_no_other() -> None:
+def test_the_engines_read_the_wall_clock_they_are_given_and_no_other(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def no_system_clock() -> float:
+        raise AssertionError("an engine read time.time()")
+
+    monkeypatch.setattr("time.time", no_system_clock)
     reads = []
 
     def wall() -> float:
@@ -59,6 +65,9 @@ def test_the_engines_read_the_wall_clock_they_are_given_and_no_other() -> None:
     tm.receive_datagram(encode_pdu(det, Header()), ("127.0.0.10", 3000), 0.0)
     out = tm.datagrams_to_send(0.0)
     assert reads and {h.timestamp for h in _headers(out)} == {from_clock(100.0)}
+    player = Player(PlayerConfig(1, 10, TM, auto_fire=True), wall=wall)
+    player.handle_timer(0.0)  # joins and fires: every PDU stamped from the given clock
+    assert {h.timestamp for h in _headers(player.datagrams_to_send(0.0))} == {from_clock(100.0)}
     with pytest.raises(TypeError):
         TerrainManager(ManagerConfig(*TM))  # type: ignore[call-arg]  # no default clock
     with pytest.raises(TypeError):

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from dynfx.explosions.batch import ExplosionBatch
 from dynfx.explosions.form import ExplodableForm
 from dynfx.explosions.physical import (
     EventId,
-    ExplosionBatch,
     FragmentState,
     PhysicalParams,
     detonate,

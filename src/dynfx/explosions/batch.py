@@ -1,0 +1,156 @@
+"""Many explosions in one set of arrays: :class:`ExplosionBatch` steps any number of physical
+explosions (:mod:`dynfx.explosions.physical`) together on the global step grid.
+
+Each explosion's fragments come out bit for bit as if it had been stepped alone with
+:func:`dynfx.explosions.physical.step`: both run :func:`dynfx.explosions.physical.flight_step`,
+whose arithmetic is element-wise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dynfx.explosions.physical import (
+    FragmentState,
+    PhysicalParams,
+    advance,
+    flight_step,
+    step,
+    step_index,
+)
+
+F64 = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class BatchPose:
+    """Centres (n, 3) and orientations (n, 4) of one explosion in a batch."""
+
+    centres: F64
+    orientations: F64
+
+
+class ExplosionBatch:
+    """Many explosions' fragments in one set of arrays, stepped together on the global step grid.
+
+    The exercise and the harness run any number of explosions at once; stepping them as one set
+    of arrays costs one pass of numpy calls per internal step instead of one per explosion. Each
+    explosion's fragments come out bit for bit as if it had been stepped alone (the step is
+    element-wise), and an explosion added before its detonation time waits for it.
+    """
+
+    def __init__(self, params: PhysicalParams | None = None) -> None:
+        self.params = params or PhysicalParams()
+        self.global_step: int | None = None
+        self._slices: list[slice] = []
+        self._meta: list[FragmentState] = []
+        n0 = np.zeros((0, 3))
+        self.centres, self.velocities, self.spins, self.normals = n0, n0, n0, n0
+        self.spin_steps, self.orientations = np.zeros((0, 4)), np.zeros((0, 4))
+        self.resting = np.zeros(0, dtype=bool)
+        self.free = np.zeros(0, dtype=bool)
+        self.ground = np.zeros(0)
+        self.start = np.zeros(0, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self._meta)
+
+    @property
+    def num_fragments(self) -> int:
+        return len(self.centres)
+
+    @property
+    def num_moving(self) -> int:
+        return int((~self.resting).sum())
+
+    def add(self, state: FragmentState) -> int:
+        """Add one explosion; returns its handle for :meth:`state`."""
+        if state.step_hz != self.params.step_hz:
+            raise ValueError(
+                f"state made at {state.step_hz} steps/s, batch runs {self.params.step_hz}"
+            )
+        at = state.start_step + state.step
+        if self.global_step is None:
+            self.global_step = at
+        while state.step > 0 and at < self.global_step:  # catch up alone
+            state = step(self.params, state)
+            at += 1
+        if state.step > 0 and at > self.global_step:
+            self.advance_steps(at - self.global_step)
+        if state.step == 0 and state.start_step < self.global_step:
+            state = advance(self.params, state, self.global_step - state.start_step)
+        n0 = len(self.centres)
+        self._slices.append(slice(n0, n0 + len(state.centres)))
+        self._meta.append(state)
+        cat = np.concatenate
+        self.centres = cat([self.centres, state.centres])
+        self.velocities = cat([self.velocities, state.velocities])
+        self.spins = cat([self.spins, state.spins])
+        self.spin_steps = cat([self.spin_steps, state.spin_steps])
+        self.orientations = cat([self.orientations, state.orientations])
+        self.normals = cat([self.normals, state.normals])
+        self.resting = cat([self.resting, state.resting])
+        self.free = cat([self.free, state.free])
+        self.ground = cat([self.ground, np.full(len(state.centres), state.ground_z)])
+        self.start = cat([self.start, np.full(len(state.centres), state.start_step, np.int64)])
+        return len(self._meta) - 1
+
+    def advance_to(self, t: float) -> None:
+        """Take every internal step due by simulation time ``t``."""
+        if self.global_step is None:
+            return
+        self.advance_steps(step_index(t, self.params.step_hz) - self.global_step)
+
+    def advance_steps(self, steps: int) -> None:
+        p = self.params
+        for _ in range(max(0, steps)):
+            assert self.global_step is not None
+            g = self.global_step + 1
+            idx = np.flatnonzero(~self.resting & (self.start < g))
+            if idx.size:
+                expired = (g - self.start[idx]) >= p.lifetime * p.step_hz
+                x, v, w, dq, q, stop = flight_step(
+                    p,
+                    self.centres[idx],
+                    self.velocities[idx],
+                    self.spins[idx],
+                    self.spin_steps[idx],
+                    self.orientations[idx],
+                    self.normals[idx],
+                    self.ground[idx],
+                    expired,
+                )
+                self.centres[idx], self.velocities[idx], self.spins[idx] = x, v, w
+                self.spin_steps[idx], self.orientations[idx] = dq, q
+                self.resting[idx] = stop
+            self.global_step = g
+
+    def state(self, handle: int) -> FragmentState:
+        """One explosion's state now (copies)."""
+        sl, meta = self._slices[handle], self._meta[handle]
+        assert self.global_step is not None
+        return replace(
+            meta,
+            step=max(0, self.global_step - meta.start_step),
+            centres=self.centres[sl].copy(),
+            velocities=self.velocities[sl].copy(),
+            spins=self.spins[sl].copy(),
+            spin_steps=self.spin_steps[sl].copy(),
+            orientations=self.orientations[sl].copy(),
+            resting=self.resting[sl].copy(),
+        )
+
+    def pose(self, handle: int) -> BatchPose:
+        """One explosion's centres and orientations as views (no copies; valid until the next
+        step or add): what a renderer needs every frame."""
+        sl = self._slices[handle]
+        return BatchPose(self.centres[sl], self.orientations[sl])
+
+    def settled(self, handle: int) -> bool:
+        return bool(self.resting[self._slices[handle]].all())
+
+
+__all__ = ["BatchPose", "ExplosionBatch"]

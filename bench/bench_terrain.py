@@ -62,26 +62,18 @@ def _ethernet(rate: int, seconds: float, third: bool, bundle: bool = False) -> d
     p = Player(PlayerConfig(1, 3, (1, 1), reconcile_interval=10.0), wall=lambda: net.now)
     if third:
         net.add(("10.0.0.3", 3000), p)
-    original = net._collect
 
-    def collect() -> None:
-        for addr, eng in list(net.nodes.items()):
-            out = eng.datagrams_to_send(net.now)
-            for data, dest in out:
-                on_wire["bytes"] += wire_bytes(len(data))
-                on_wire["datagrams"] += 1
-                targets = [a for a in net.nodes if a != addr] if dest is None else [dest]
-                for t in targets:
-                    net._post(data, addr, t)
+    def sent(now: float, src: tuple[str, int], dst: tuple[str, int] | None, data: bytes) -> None:
+        on_wire["bytes"] += wire_bytes(len(data))  # one frame per datagram, broadcast or not
+        on_wire["datagrams"] += 1
 
-    net._collect = collect  # type: ignore[method-assign]
+    net.send_tap = sent
     t = 0.0
     while t < seconds:
         t += 1.0 / rate
         for tm in tms:
             tm.create_random_object()
         net.run(t)
-    net._collect = original  # type: ignore[method-assign]
     pct = 100.0 * on_wire["bytes"] * 8 / seconds / ETHERNET_BPS
     return {
         "rate_per_host": rate,

@@ -218,20 +218,19 @@ def test_reply_object_pages_fit_the_mtu_and_a_lost_page_is_asked_for_again() -> 
 
     net.tap = tap
     # lose the 3rd datagram the terrain manager sends to the player (a Reply Object page)
-    original = net._post
     seen = {"n": 0}
 
-    def post(data: bytes, src: tuple[str, int], dst: tuple[str, int]) -> None:
+    def drop(now: float, src: tuple[str, int], dst: tuple[str, int], data: bytes) -> bool:
         if src == TM_ADDR and dst[0] == "127.0.0.10":
             seen["n"] += 1
             if seen["n"] == 3:
                 dropped["n"] += 1
-                return
-        original(data, src, dst)
+                return True
+        return False
 
-    net._post = post  # type: ignore[method-assign]
+    net.drop = drop
     net.run_for(5.0)
-    assert dropped["n"] == 1
+    assert dropped["n"] == 1 and net.dropped == 1
     assert max(sizes) <= 1472
     assert converged(tm, p)
     assert p.stats.pdus_out["request_object"] >= 2  # the first reply, then the lost page again

@@ -4,6 +4,11 @@ Tests (and in-process exercises) join a terrain manager and players exactly as U
 datagram to ``None`` reaches every other node, one to an address reaches that node. Each link
 direction may have its own :class:`dynfx.netsim.faults.FaultSpec`. Time only moves when :meth:`run`
 moves it, to the next delivery or timer, so a run is exact and reproducible.
+
+Two hooks let a test or a benchmark watch or steer the wire without reaching inside: ``send_tap``
+sees each datagram once, as its engine hands it over (``dst`` ``None`` for a broadcast); ``drop``
+is asked once per destination (a broadcast: for each other node) and may lose the datagram there,
+before the link's faults see it; ``tap`` sees each delivery.
 """
 
 from __future__ import annotations
@@ -14,9 +19,22 @@ from collections.abc import Callable
 from dynfx.netsim.faults import FaultInjector, FaultSpec
 from dynfx.sansio import Addr, Engine
 
+#: ``(now, src, dst, data)``: one delivery (``tap``)
+Tap = Callable[[float, Addr, Addr, bytes], None]
+#: ``(now, src, dst, data)``: one datagram as its engine sends it, ``dst`` ``None`` for everyone
+SendTap = Callable[[float, Addr, Addr | None, bytes], None]
+#: ``(now, src, dst, data) -> lose it?``: one datagram posted to one destination
+Drop = Callable[[float, Addr, Addr, bytes], bool]
+
 
 class SimNet:
-    def __init__(self, latency: float = 0.001, faults: FaultSpec | None = None) -> None:
+    def __init__(
+        self,
+        latency: float = 0.001,
+        faults: FaultSpec | None = None,
+        *,
+        drop: Drop | None = None,
+    ) -> None:
         self.now = 0.0
         self.latency = latency
         self.nodes: dict[Addr, Engine] = {}
@@ -27,7 +45,14 @@ class SimNet:
         self.delivered = 0
         self.wire_bytes = 0
         self.wire_datagrams = 0
-        self.tap: Callable[[float, Addr, Addr, bytes], None] | None = None
+        self.dropped = 0  # datagrams ``drop`` lost (the faults count their own losses)
+        #: sees each delivery, just before the destination engine receives it
+        self.tap: Tap | None = None
+        #: sees each datagram an engine sends, once, before it is posted (``dst`` None: to all)
+        self.send_tap: SendTap | None = None
+        #: asked about each datagram posted to one destination; True loses it there. A lost one
+        #: never reaches the link's faults, so it draws nothing from their seeded RNG.
+        self.drop: Drop | None = drop
         self.down: set[Addr] = set()  # nodes that neither send nor receive (crashed, partitioned)
 
     def add(self, addr: Addr, engine: Engine) -> Engine:
@@ -41,6 +66,9 @@ class SimNet:
         self.links[(src, dst)] = FaultInjector(spec)
 
     def _post(self, data: bytes, src: Addr, dst: Addr) -> None:
+        if self.drop is not None and self.drop(self.now, src, dst, data):
+            self.dropped += 1
+            return
         inj = self.links.get((src, dst), self.default)
         for t in inj.schedule(self.now):
             self._n += 1
@@ -53,6 +81,8 @@ class SimNet:
             for data, dest in eng.datagrams_to_send(self.now):
                 self.wire_bytes += len(data)
                 self.wire_datagrams += 1
+                if self.send_tap is not None:
+                    self.send_tap(self.now, addr, dest, data)
                 if dest is None:
                     for other in self.nodes:
                         if other != addr:

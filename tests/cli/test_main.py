@@ -55,7 +55,8 @@ def test_an_unknown_command_is_a_usage_error(
 
 
 def test_the_hidden_commands_are_exactly_the_internal_processes() -> None:
-    assert {"exercise-host", "relay"} == HIDDEN and HIDDEN <= set(COMMANDS)
+    assert HIDDEN == {"exercise-host", "relay"}
+    assert HIDDEN <= set(COMMANDS)
 
 
 def test_every_command_has_its_own_test_file() -> None:

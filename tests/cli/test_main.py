@@ -55,8 +55,8 @@ def test_an_unknown_command_is_a_usage_error(
 
 
 def test_the_hidden_commands_are_exactly_the_internal_processes() -> None:
-    assert HIDDEN == {"exercise-host", "relay"}
-    assert HIDDEN <= set(COMMANDS)
+    assert sorted(HIDDEN) == ["exercise-host", "relay"]
+    assert all(name in COMMANDS for name in HIDDEN)
 
 
 def test_every_command_has_its_own_test_file() -> None:

@@ -2,35 +2,18 @@
 
 from __future__ import annotations
 
-import hashlib
+from collections.abc import Callable
 
 import numpy as np
 
 from dynfx.explosions.batch import ExplosionBatch
-from dynfx.explosions.form import ExplodableForm, GeoSet, Primitive, convert
+from dynfx.explosions.form import ExplodableForm
 from dynfx.explosions.physical import EventId, FragmentState, PhysicalParams, advance_to, detonate
 
 
-def grid_form(n: int = 12, size: float = 0.5) -> ExplodableForm:
-    """A wall of n x n triangle pairs standing on z = 0 in the xz plane (as in test_physical)."""
-    tris = []
-    for i in range(n):
-        for j in range(n):
-            x0, z0 = i * size - n * size / 2, j * size
-            a, b = [x0, 0, z0], [x0 + size, 0, z0]
-            c, d = [x0 + size, 0, z0 + size], [x0, 0, z0 + size]
-            tris += [a, b, c, a, c, d]
-    return convert([GeoSet(Primitive.TRIANGLES, np.array(tris, float))])
-
-
-def digest(s: FragmentState) -> str:
-    h = hashlib.sha256()
-    for a in (s.centres, s.orientations, s.velocities):
-        h.update(np.ascontiguousarray(a).tobytes())
-    return h.hexdigest()
-
-
-def test_a_batch_steps_each_explosion_bit_for_bit_as_alone() -> None:
+def test_a_batch_steps_each_explosion_bit_for_bit_as_alone(
+    grid_form: Callable[..., ExplodableForm], digest: Callable[[FragmentState], str]
+) -> None:
     form = grid_form(5)
     p = PhysicalParams()
     batch = ExplosionBatch(p)

@@ -3,10 +3,10 @@ on the ground in the end."""
 
 from __future__ import annotations
 
-import hashlib
 import subprocess
 import sys
 import textwrap
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -28,25 +28,6 @@ from dynfx.explosions.pose import all_vertices, fragment_normals
 EVENT = EventId(site=1, application=3001, event_number=42)
 
 
-def grid_form(n: int = 12, size: float = 0.5) -> ExplodableForm:
-    """A wall of n x n triangle pairs standing on z = 0 in the xz plane (a house front)."""
-    tris = []
-    for i in range(n):
-        for j in range(n):
-            x0, z0 = i * size - n * size / 2, j * size
-            a, b = [x0, 0, z0], [x0 + size, 0, z0]
-            c, d = [x0 + size, 0, z0 + size], [x0, 0, z0 + size]
-            tris += [a, b, c, a, c, d]
-    return convert([GeoSet(Primitive.TRIANGLES, np.array(tris, float))])
-
-
-def digest(s: FragmentState) -> str:
-    h = hashlib.sha256()
-    for a in (s.centres, s.orientations, s.velocities):
-        h.update(np.ascontiguousarray(a).tobytes())
-    return h.hexdigest()
-
-
 def run_at_frame_rate(form: ExplodableForm, rate: float, until: float) -> FragmentState:
     p = PhysicalParams()
     s = detonate(form, (0.0, -1.0, 1.5), EVENT, p)
@@ -57,7 +38,9 @@ def run_at_frame_rate(form: ExplodableForm, rate: float, until: float) -> Fragme
     return s
 
 
-def test_same_fragments_at_30_60_and_144_frames_per_second() -> None:
+def test_same_fragments_at_30_60_and_144_frames_per_second(
+    grid_form: Callable[..., ExplodableForm], digest: Callable[[FragmentState], str]
+) -> None:
     form = grid_form()
     states = [run_at_frame_rate(form, r, 1.5) for r in (30.0, 60.0, 144.0)]
     assert states[0].step == round(1.5 * PhysicalParams().step_hz)
@@ -69,13 +52,16 @@ SUBPROCESS = textwrap.dedent(
     """
     import hashlib, numpy as np, sys
     sys.path.insert(0, {tests!r})
-    from test_physical import grid_form, run_at_frame_rate, digest
-    print(digest(run_at_frame_rate(grid_form(), 60.0, 1.5)))
+    from conftest import fragment_digest, wall_form
+    from test_physical import run_at_frame_rate
+    print(fragment_digest(run_at_frame_rate(wall_form(), 60.0, 1.5)))
     """
 )
 
 
-def test_same_fragments_in_a_separate_process() -> None:
+def test_same_fragments_in_a_separate_process(
+    grid_form: Callable[..., ExplodableForm], digest: Callable[[FragmentState], str]
+) -> None:
     here = str(__import__("pathlib").Path(__file__).parent)
     out = subprocess.run(
         [sys.executable, "-c", SUBPROCESS.format(tests=here)],
@@ -87,7 +73,7 @@ def test_same_fragments_in_a_separate_process() -> None:
     assert out.stdout.strip() == digest(run_at_frame_rate(grid_form(), 30.0, 1.5))
 
 
-def test_event_id_seeds_the_fragments() -> None:
+def test_event_id_seeds_the_fragments(grid_form: Callable[..., ExplodableForm]) -> None:
     form = grid_form(6)
     a = detonate(form, (0, -1, 1), EVENT)
     b = detonate(form, (0, -1, 1), EventId(1, 3001, 42))
@@ -115,7 +101,7 @@ def test_impulse_falls_off_with_distance_and_bonding_holds_far_polygons() -> Non
     assert not s.free[3] and s.resting[3] and speed[3] == 0.0  # 40 m away: it holds
 
 
-def test_step_is_pure() -> None:
+def test_step_is_pure(grid_form: Callable[..., ExplodableForm]) -> None:
     form = grid_form(4)
     p = PhysicalParams()
     s = detonate(form, (0, -1, 1), EVENT, p)
@@ -125,7 +111,9 @@ def test_step_is_pure() -> None:
     assert s2.step == 1 and not np.array_equal(s2.centres, s.centres)
 
 
-def test_fragments_come_to_rest_lying_flat_on_the_ground() -> None:
+def test_fragments_come_to_rest_lying_flat_on_the_ground(
+    grid_form: Callable[..., ExplodableForm],
+) -> None:
     form = grid_form(8)
     p = PhysicalParams()
     s = detonate(form, (0, -1, 1), EVENT, p, ground_z=0.0)
@@ -146,14 +134,16 @@ def test_fragments_come_to_rest_lying_flat_on_the_ground() -> None:
     assert radius > 0.5 and abs(centre[2] - p.rest_height) < 1e-9
 
 
-def test_everything_is_rubble_after_the_lifetime() -> None:
+def test_everything_is_rubble_after_the_lifetime(grid_form: Callable[..., ExplodableForm]) -> None:
     form = grid_form(4)
     p = PhysicalParams(lifetime=0.5)
     s = advance_to(p, detonate(form, (0, -1, 1), EVENT, p), 0.6)
     assert s.settled
 
 
-def test_an_explosion_started_later_is_the_same_explosion() -> None:
+def test_an_explosion_started_later_is_the_same_explosion(
+    grid_form: Callable[..., ExplodableForm], digest: Callable[[FragmentState], str]
+) -> None:
     form = grid_form(5)
     p = PhysicalParams()
     a = advance_to(p, detonate(form, (0, -1, 1), EVENT, p, time=0.0), 1.0)
@@ -163,7 +153,9 @@ def test_an_explosion_started_later_is_the_same_explosion() -> None:
     assert digest(a) == digest(b)
 
 
-def test_many_explosions_at_once_are_independent() -> None:
+def test_many_explosions_at_once_are_independent(
+    grid_form: Callable[..., ExplodableForm], digest: Callable[[FragmentState], str]
+) -> None:
     form = grid_form(4)
     p = PhysicalParams()
     ids = [EventId(1, 1, k) for k in range(5)]
@@ -176,7 +168,9 @@ def test_many_explosions_at_once_are_independent() -> None:
 
 
 @pytest.mark.parametrize("expired", [False, True])
-def test_flight_step_leaves_its_arguments_unchanged(expired: bool) -> None:
+def test_flight_step_leaves_its_arguments_unchanged(
+    expired: bool, grid_form: Callable[..., ExplodableForm]
+) -> None:
     form = grid_form(4)
     p = PhysicalParams()
     s = detonate(form, (0, -1, 1), EVENT, p, ground_z=0.0)

@@ -432,18 +432,18 @@ class TerrainManager(EngineBase):
         into the PDU log, and the recorder commits everything queued since the last step in one
         transaction (``recorder.commits`` counts them). :meth:`datagrams_to_send` takes it before
         it releases a datagram; taking it again before then logs nothing twice."""
+        self._flush_bundle()  # the bundled changes leave ahead of the replies
         if self.recorder is None:
             return
-        self._flush_bundle()
-        t = self.wall()
-        for data, dest in islice(self._out, self._logged_out, None):
-            if dest is None:
-                self.recorder.log(t, "out", "*", data)
-        self._logged_out = len(self._out)
+        if self._logged_out < len(self._out):
+            t = self.wall()
+            for data, dest in islice(self._out, self._logged_out, None):
+                if dest is None:
+                    self.recorder.log(t, "out", "*", data)
+            self._logged_out = len(self._out)
         self.recorder.commit()
 
     def datagrams_to_send(self, now: float) -> list[Outgoing]:
-        self._flush_bundle()
         self.flush_recorder()
         self.replies.release(now, self.encode, self._send_reply)
         self._logged_out = 0

@@ -48,12 +48,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--duration must be >= 0 seconds, got {args.duration:g}")
     if args.stats is not None and not args.stats.parent.is_dir():
         raise UserError(f"--stats {args.stats}: folder {args.stats.parent} does not exist")
-    try:
-        spec = FaultSpec(
-            args.loss, args.duplicate, args.reorder, args.delay, args.jitter, seed=args.seed
-        )
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
+    # checked above in the flags' own words, so FaultSpec's own check cannot fail here
+    spec = FaultSpec(
+        args.loss, args.duplicate, args.reorder, args.delay, args.jitter, seed=args.seed
+    )
     relay = Relay(
         parse_addr(args.listen, "--listen"), [parse_addr(m, "--member") for m in args.member], spec
     )

@@ -4,16 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from dynfx.dis.errors import FieldError
+from dynfx.dis.errors import JsonError
 
 Json = dict[str, Any]
-
-
-class JsonError(FieldError):
-    """A JSON object that does not describe a PDU (names the field and what was expected)."""
-
-
-JsonError.__module__ = "dynfx.dis.jsonio"  # its public home
 
 
 def get(obj: Json, key: str, where: str) -> Any:

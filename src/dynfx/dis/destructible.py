@@ -31,7 +31,7 @@ from dynfx.dis._fast import builder
 from dynfx.dis._json import Json
 from dynfx.dis._wire import Codec, Malformed, expect_length
 from dynfx.dis.enums import Appearance, PduType
-from dynfx.dis.errors import FieldError
+from dynfx.dis.errors import FieldError, JsonError
 from dynfx.dis.layout import Field, define, f32, f64, u16, u32
 
 
@@ -365,7 +365,7 @@ def _seq_json(s: SequenceRecord) -> Json:
 
 def _seq_from_json(v: object, where: str) -> SequenceRecord:
     if not isinstance(v, dict):
-        raise _json.JsonError(f"{where}: expected an object with site, host, number, got {v!r}")
+        raise JsonError(f"{where}: expected an object with site, host, number, got {v!r}")
     return SequenceRecord(
         _json.integer(v, "site", where),
         _json.integer(v, "host", where),

@@ -18,7 +18,7 @@ from dynfx.dis._fast import builder
 from dynfx.dis._json import Json
 from dynfx.dis._wire import Codec, expect_at_least
 from dynfx.dis.enums import DeadReckoningAlgorithm, PduType
-from dynfx.dis.errors import FieldError
+from dynfx.dis.errors import FieldError, JsonError
 from dynfx.dis.layout import define, f32, f64, raw, text, u8, u32
 from dynfx.dis.records import (
     ENTITY_ID_BITS,
@@ -218,11 +218,11 @@ def entity_state_from_json(o: Json, where: str) -> EntityState:
     else:
         s = mk.get("text", "")
         if not isinstance(s, str):
-            raise _json.JsonError(f"{wm}.text: expected a string, got {s!r}")
+            raise JsonError(f"{wm}.text: expected a string, got {s!r}")
         try:
             mark = s.encode("latin-1")
         except UnicodeEncodeError:
-            raise _json.JsonError(f"{wm}.text: {s!r} is not latin-1 text") from None
+            raise JsonError(f"{wm}.text: {s!r} is not latin-1 text") from None
     i, fl, z3 = _json.integer, _json.floats, _json.z3
     return EntityState(
         entity_id=_json.integers(o, "entity_id", where, 3),  # type: ignore[arg-type]

@@ -12,3 +12,7 @@ from dynfx.errors import LocalProtocolError
 
 class FieldError(LocalProtocolError, ValueError):
     """A PDU model was given a value that its wire field cannot hold."""
+
+
+class JsonError(FieldError):
+    """A JSON object that does not describe a PDU (names the field and what was expected)."""

@@ -14,8 +14,8 @@ from __future__ import annotations
 from typing import Any
 
 from dynfx.dis import _json
-from dynfx.dis._json import Json, JsonError
-from dynfx.dis.errors import FieldError
+from dynfx.dis._json import Json
+from dynfx.dis.errors import FieldError, JsonError
 from dynfx.dis.header import Header
 from dynfx.dis.registry import JSON_BY_CLASS, JSON_BY_NAME
 

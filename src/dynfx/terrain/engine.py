@@ -19,6 +19,8 @@ from dynfx.dis.timestamp import from_clock
 from dynfx.sansio import Addr, Outgoing
 from dynfx.terrain.events import Event
 from dynfx.terrain.frame import Frame
+from dynfx.terrain.heightfield import HeightField
+from dynfx.terrain.matrix import HostMatrix
 
 BANDWIDTH_WINDOW_S = 5.0
 MAX_EVENTS = 10_000
@@ -73,6 +75,7 @@ class EngineBase:
         protocol_version: int = 6,
         max_datagram: int = 1472,
         frame: Frame | None = None,
+        ground: HeightField | None = None,
     ) -> None:
         self.site = site
         self.host = host
@@ -80,6 +83,7 @@ class EngineBase:
         self.protocol_version = protocol_version
         self.max_datagram = max_datagram
         self.frame = frame or Frame()
+        self.ground = ground  # the height field craters deform (None: no ground kept)
         self.wall = wall  # seconds since the epoch (time.time, or a fake clock in tests)
         self.stats = Stats()
         self.events: deque[Event] = deque(maxlen=MAX_EVENTS)
@@ -91,6 +95,15 @@ class EngineBase:
     @property
     def address(self) -> tuple[int, int]:
         return (self.site, self.host)
+
+    def follow_ground(self, matrix: HostMatrix) -> None:
+        """Make the ground hold the craters of ``matrix``, and follow its every change."""
+        if self.ground is not None:
+            self.ground.rebuild(matrix.records())
+            matrix.set_watch(self.ground.follow)
+
+    def ground_digest(self) -> str | None:
+        return None if self.ground is None else self.ground.digest()
 
     # -- output ----------------------------------------------------------------------------------
     def header(self) -> Header:

@@ -54,6 +54,7 @@ from dynfx.terrain.engine import EngineBase
 from dynfx.terrain.entities import EntityTable
 from dynfx.terrain.events import Changed, CraterMade, Refused
 from dynfx.terrain.frame import Frame
+from dynfx.terrain.heightfield import HeightField
 from dynfx.terrain.matrix import (
     _F32X9,
     MAX_OBJECT_ID,
@@ -110,6 +111,7 @@ class TerrainManager(EngineBase):
         recorder: Recorder | None = None,
         damage: DamageTable | None = None,
         frame: Frame | None = None,
+        ground: HeightField | None = None,
     ) -> None:
         """``wall``: the wall clock (seconds since the epoch) of DIS timestamps and the PDU log."""
         super().__init__(
@@ -120,6 +122,7 @@ class TerrainManager(EngineBase):
             protocol_version=config.protocol_version,
             max_datagram=config.max_datagram,
             frame=frame,
+            ground=ground,
         )
         self.records_per_page = records_per_pdu(config.max_datagram)
         if self.records_per_page < MIN_PAGE_RECORDS:
@@ -136,6 +139,7 @@ class TerrainManager(EngineBase):
         self.next_object_id: dict[HostKey, int] = {}
         if recorder is not None:
             self.next_object_id.update(recorder.load(self.matrix))
+        self.follow_ground(self.matrix)
         self.entities = EntityTable()
         self._rng = random.Random(config.seed)
         self.replies = ReplyQueue(
@@ -292,14 +296,19 @@ class TerrainManager(EngineBase):
             return
         bd = pdu.burst_descriptor
         self.entities.remove(tuple(pdu.munition_id))  # type: ignore[arg-type]
+        ground = self.ground
+        if ground is not None and not ground.contains(p[0], p[1]):
+            self.stats.drops["outside_extent"] += 1  # never a crater kilometres away
+            return
         if pdu.detonation_result in CRATER_RESULTS:
             c = self.damage.crater(bd.munition_type, bd.warhead, bd.quantity)
             if c is None:
                 return
             r = c.diameter_m / 2.0
+            z = 0.0 if ground is None else float(ground.height(p[0], p[1]))
             rec = self.create_modify(
                 owner, object_type=ObjectType.CRATER, object_material=c.material,
-                location=(p[0], p[1], 0.0), height=(-c.depth_m, 0.0), length=(-r, r),
+                location=(p[0], p[1], z), height=(-c.depth_m, 0.0), length=(-r, r),
                 width=(-r, r), appearance=Appearance.INTACT,
             )  # fmt: skip
             if rec is not None:

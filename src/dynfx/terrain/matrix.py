@@ -22,7 +22,7 @@ import hashlib
 import json
 import struct
 from bisect import bisect_left, insort
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any
@@ -118,6 +118,10 @@ def rounded(rec: Record) -> Record:
     )  # fmt: skip
 
 
+#: told of each record change: (old, new); old None for a new object, new None when dropped
+Watch = Callable[[Record | None, Record | None], object]
+
+
 class Applied(Enum):
     NEW = "new"  # an object this host list had no record of
     NEWER = "newer"  # overwrote an older record of the object
@@ -157,10 +161,11 @@ class Bounds:
 class HostList:
     """One owning host's records, ordered by (extended) sequence number."""
 
-    __slots__ = ("key", "by_object", "_seqs", "_by_seq", "head")
+    __slots__ = ("key", "by_object", "_seqs", "_by_seq", "head", "watch")
 
-    def __init__(self, key: HostKey) -> None:
+    def __init__(self, key: HostKey, watch: Watch | None = None) -> None:
         self.key = key
+        self.watch = watch  # told of every record that replaces another (the ground follows)
         self.by_object: dict[int, Record] = {}
         self._seqs: list[int] = []  # ascending sequence numbers of current records
         self._by_seq: dict[int, int] = {}  # sequence number -> object ID
@@ -188,6 +193,8 @@ class HostList:
         else:
             insort(self._seqs, rec.seq)
         self.head = max(self.head, rec.seq)
+        if self.watch is not None:
+            self.watch(old, rec)
         return Applied.NEW if old is None else Applied.NEWER
 
     def _restore(self, old: Record) -> Applied:
@@ -240,6 +247,7 @@ class HostMatrix:
         self.max_hosts = max_hosts
         self.max_records = max_records
         self.hosts: dict[HostKey, HostList] = {}
+        self.watch: Watch | None = None
         for key in hosts:
             self.add_host(key)
 
@@ -249,8 +257,22 @@ class HostMatrix:
         if hl is None:
             if len(self.hosts) >= self.max_hosts:
                 return None
-            hl = self.hosts[key] = HostList(key)
+            hl = self.hosts[key] = HostList(key, self.watch)
         return hl
+
+    def set_watch(self, watch: Watch | None) -> None:
+        """Call ``watch(old, new)`` on every change of a record from now on (``old`` None for a
+        new object, ``new`` None when a host's records are dropped)."""
+        self.watch = watch
+        for hl in self.hosts.values():
+            hl.watch = watch
+
+    def drop_host(self, key: HostKey) -> None:
+        """Forget every record of ``key`` (a host that restarted), telling the watcher."""
+        hl = self.hosts.pop(key, None)
+        if hl is not None and self.watch is not None:
+            for r in hl.by_object.values():
+                self.watch(r, None)
 
     def apply(self, rec: Record) -> Applied:
         """Add a Create/Modify (or a tombstone) to the matrix (thesis updateCM / updateDel)."""

@@ -55,6 +55,7 @@ from dynfx.terrain.events import (
     TerrainManagerLearnt,
 )
 from dynfx.terrain.frame import Frame, Vec3
+from dynfx.terrain.heightfield import HeightField
 from dynfx.terrain.intervals import IntervalSet
 from dynfx.terrain.matrix import HostKey, HostMatrix
 from dynfx.terrain.missile import (
@@ -115,9 +116,15 @@ class HostSync:
 
 class Player(EngineBase):
     def __init__(
-        self, config: PlayerConfig, *, wall: Callable[[], float], frame: Frame | None = None
+        self,
+        config: PlayerConfig,
+        *,
+        wall: Callable[[], float],
+        frame: Frame | None = None,
+        ground: HeightField | None = None,
     ) -> None:
-        """``wall``: the wall clock (seconds since the epoch) of the DIS timestamps it sends."""
+        """``wall``: the wall clock (seconds since the epoch) of the DIS timestamps it sends;
+        ``ground``: the height field its missiles fly over and its matrix's craters deform."""
         super().__init__(
             config.site,
             config.host,
@@ -126,10 +133,12 @@ class Player(EngineBase):
             protocol_version=config.protocol_version,
             max_datagram=config.max_datagram,
             frame=frame,
+            ground=ground,
         )
         self.entries_per_page = entries_per_pdu(config.max_datagram)
         self.config = config
         self.matrix = HostMatrix(max_hosts=config.max_hosts)
+        self.follow_ground(self.matrix)
         self.sync: dict[HostKey, HostSync] = {}
         self.tm_addr: Addr | None = config.terrain_manager_addr
         self.entities = EntityTable()
@@ -168,7 +177,7 @@ class Player(EngineBase):
         return s
 
     def _reset(self, key: HostKey, number: int) -> HostSync:
-        self.matrix.hosts.pop(key, None)
+        self.matrix.drop_host(key)
         self.matrix.add_host(key)
         s = self.sync[key] = HostSync(head=number)
         self.emit(Reset(key))

@@ -109,6 +109,8 @@ class HeightField:
         self._free: list[int] = []
         self.craters: dict[CraterKey, CraterShape] = {}
         self.refused = 0  # crater changes that fell wholly outside the field
+        self._dirty: Window | None = None  # cells changed since the last take_dirty()
+        self.changes = 0  # crater changes applied (the view re-draws when this moves)
 
     # -- shape ---------------------------------------------------------------------------------
     @classmethod
@@ -251,6 +253,14 @@ class HeightField:
             else:
                 self.craters[key] = shape
                 win = w.union(win)
+        if win is not None:
+            self._dirty = win.union(self._dirty)
+            self.changes += 1
+        return win
+
+    def take_dirty(self) -> Window | None:
+        """The cells changed since the last call (what a view must re-draw), then forget them."""
+        win, self._dirty = self._dirty, None
         return win
 
     def follow(self, old: Record | None, new: Record | None) -> Window | None:
@@ -274,6 +284,9 @@ class HeightField:
             self.set_crater(key, shapes[key])
 
     def clear(self) -> None:
+        if self.craters:
+            self._dirty = Window(0, 0, self.nx, self.ny)
+            self.changes += 1
         self.craters.clear()
         self._tile_of.fill(-1)
         self._tiles = self._tiles[:0]

@@ -23,7 +23,6 @@ import math
 import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -374,19 +373,6 @@ class HeightField:
         h.update(self.z.astype("<f4").tobytes())
         h.update(self.datum.astype("<f4").tobytes())
         return h.hexdigest()
-
-    def save(self, path: Path) -> None:
-        """The base grid (no craters: they come from the host matrix) as a numpy ``.npz``."""
-        with open(path, "wb") as fh:
-            np.savez(
-                fh, z=self.z, datum=self.datum, placement=np.array([self.x0, self.y0, self.cell])
-            )
-
-    @classmethod
-    def load(cls, path: Path) -> HeightField:
-        with np.load(path) as f:
-            x0, y0, cell = (float(v) for v in f["placement"])
-            return cls(f["z"], x0, y0, cell, datum=f["datum"])
 
     def describe(self) -> dict[str, Any]:
         x0, y0, x1, y1 = self.bounds

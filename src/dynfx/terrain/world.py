@@ -9,14 +9,19 @@ host deforms the same bits. A flat world is today's thesis database: level groun
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from dynfx.errors import UserError
 from dynfx.terrain.frame import ORIGIN, WORLD_SIZE, Frame
 from dynfx.terrain.heightfield import HeightField
 
 LatLonAlt = tuple[float, float, float]
+FORMAT = "dynfx-ground-1"
 
 
 @dataclass
@@ -55,9 +60,32 @@ class World:
         }
 
     def save(self, path: Path) -> None:
-        """The ground (``.npz``) for host processes: every host then starts from the same bits."""
-        self.ground.save(path)
+        """The world as a numpy ``.npz`` (origin, source, base grid; craters come from the host
+        matrix): the exercise's hosts load it, so every host starts from the same bits."""
+        g = self.ground
+        with open(path, "wb") as fh:
+            np.savez(
+                fh,
+                format=np.array(FORMAT),
+                origin=np.array(self.origin, dtype=np.float64),
+                source=np.array(self.source),
+                placement=np.array([g.x0, g.y0, g.cell]),
+                z=g.z,
+                datum=g.datum,
+            )
 
     @classmethod
-    def load(cls, origin: LatLonAlt, path: Path, source: str) -> World:
-        return cls(origin, HeightField.load(path), source)
+    def load(cls, path: Path) -> World:
+        """A world saved by :meth:`save`; anything else is a :class:`UserError`."""
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                if str(f["format"]) != FORMAT:
+                    raise UserError(f"{path}: not a dynfx ground file ({FORMAT})")
+                lat, lon, alt = (float(v) for v in f["origin"])
+                x0, y0, cell = (float(v) for v in f["placement"])
+                ground = HeightField(f["z"], x0, y0, cell, datum=f["datum"])
+                return cls((lat, lon, alt), ground, str(f["source"]))
+        except OSError as exc:
+            raise UserError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        except (KeyError, ValueError, zipfile.BadZipFile) as exc:
+            raise UserError(f"{path}: not a dynfx ground file ({exc})") from None

@@ -14,6 +14,7 @@ from dynfx.exercise.plan import ExercisePlan
 from dynfx.exercise.verdict import (
     CRATERS_MADE,
     EXPLOSIONS_IDENTICAL,
+    GROUND_IDENTICAL,
     LATE_JOINER_CONVERGED,
     TARGETS_EXPLODED,
     TERRAIN_IDENTICAL,
@@ -27,6 +28,7 @@ from dynfx.exercise.verdict import (
 
 T0 = 1000.0  # the exercise's start on the hosts' monotonic clock
 TM_DIGEST = "d" * 64
+GROUND = "g" * 64  # the height field's digest (ground and craters)
 BOOM = "1:100:1"
 
 
@@ -49,6 +51,7 @@ def player(name: str, *, late: bool = False, **over: Any) -> dict[str, Any]:
             "reply_object_pdus_received": 3,
         },
         "terrain_digest": TM_DIGEST,
+        "heightfield_digest": GROUND,
         "explosion_digests": {} if late else {BOOM: "e1"},
         "explosion_times": {} if late else {BOOM: 6.0},
     }
@@ -74,7 +77,11 @@ def gathered(**over: Any) -> Gathered:
             "digest": TM_DIGEST,
         },
         tm_summary={
-            "stats": {"pdus_out": {"reply_id": 2, "create_modify": 3}, "pdus_in": {"request_id": 4}}
+            "heightfield_digest": GROUND,
+            "stats": {
+                "pdus_out": {"reply_id": 2, "create_modify": 3},
+                "pdus_in": {"request_id": 4},
+            },
         },  # fmt: skip
         tm_address="127.0.0.10:3000",
         players=[("player-1", player("player-1")), ("player-2", player("player-2", late=True))],
@@ -83,6 +90,7 @@ def gathered(**over: Any) -> Gathered:
             "role": "view",
             "late": False,
             "terrain_digest": TM_DIGEST,
+            "heightfield_digest": GROUND,
             "explosion_digests": {BOOM: "e1"},
             "explosion_times": {BOOM: 6.2},
         },  # fmt: skip
@@ -104,7 +112,7 @@ def only_false(verdict: dict[str, bool]) -> set[str]:
 def test_a_good_exercise_passes_every_check() -> None:
     v = verdict_of(gathered())
     assert list(v) == [TERRAIN_IDENTICAL, LATE_JOINER_CONVERGED, CRATERS_MADE, TARGETS_EXPLODED,
-                       EXPLOSIONS_IDENTICAL]  # fmt: skip
+                       EXPLOSIONS_IDENTICAL, GROUND_IDENTICAL]  # fmt: skip
     assert all(v.values()), v
 
 
@@ -122,7 +130,11 @@ def test_the_report_document_keeps_its_keys_and_figures() -> None:
     assert doc["terrain"] == {
         "manager_digest": TM_DIGEST,
         "digests": dict.fromkeys(["terrain-manager", "player-1", "player-2", "view"], TM_DIGEST),
+        "heightfield_digests": dict.fromkeys(
+            ["terrain-manager", "player-1", "player-2", "view"], GROUND
+        ),
         "craters": 1,
+        "world": {"origin": [36.5967, -121.875, 0.0], "source": "flat"},
     }
     assert doc["explosions"] == {BOOM: ["e1"]} and doc["explosions_missed"] == {}
     assert [h["name"] for h in doc["hosts"]] == ["terrain-manager", "player-1", "player-2", "view"]
@@ -150,6 +162,7 @@ def test_terrain_manager_row_from_its_dump_and_summary_line() -> None:
         "objects": 2,  # the deleted crater is a record, not an object
         "records": 3,
         "terrain_digest": TM_DIGEST,
+        "heightfield_digest": GROUND,
         "pdus_sent": 5,
         "pdus_received": 4,
         "stats": g.tm_summary["stats"],  # type: ignore[index]
@@ -191,7 +204,20 @@ def test_a_late_joiner_that_died_without_a_summary_fails() -> None:
     doc = report_doc(ExercisePlan(players=2), 8.0, g, {}, {}, {})
     assert doc["hosts"][2] == {"name": "player-2", "terrain_digest": "", "missing": True}
     assert doc["late_joiner"] == {}
-    assert only_false(doc["verdict"]) == {TERRAIN_IDENTICAL, LATE_JOINER_CONVERGED}
+    assert only_false(doc["verdict"]) == {
+        TERRAIN_IDENTICAL,
+        LATE_JOINER_CONVERGED,
+        GROUND_IDENTICAL,
+    }
+
+
+def test_one_host_with_another_ground_fails_ground_identical() -> None:
+    # same matrix, different bits of ground (another DEM, or a crater applied differently)
+    g = gathered(players=[("player-1", player("player-1", heightfield_digest="h" * 64)),
+                          ("player-2", player("player-2", late=True))])  # fmt: skip
+    assert only_false(verdict_of(g)) == {GROUND_IDENTICAL}
+    # a terrain manager that reported no ground digest fails it too
+    assert GROUND_IDENTICAL in only_false(verdict_of(gathered(tm_summary={"stats": {}})))
 
 
 def test_no_crater_standing_fails_craters_made() -> None:

@@ -21,6 +21,73 @@ from dynfx.sansio import Addr
 if TYPE_CHECKING:  # the networked tools' start-up never pays for these
     from dynfx.exercise.plan import ExercisePlan
     from dynfx.explosions.form import ExplodableForm
+    from dynfx.terrain.world import World
+
+#: ``--terrain`` values that are not files
+FLAT, DEFAULT = "flat", "default"
+
+
+def add_world_arguments(parser: argparse.ArgumentParser, default: str = DEFAULT) -> None:
+    """``--origin``, ``--terrain`` and ``--extent``: the exercise's frame and ground, one for
+    every tool (docs/terrain.md, "Elevation data")."""
+    g = parser.add_argument_group("world")
+    g.add_argument(
+        "--origin",
+        type=float,
+        nargs="+",
+        metavar="DEG",
+        help="LAT LON [ALT]: the local frame's origin (default: the DEM's centre with --terrain "
+        "FILE, else the Naval Postgraduate School, 36.5967 -121.8750 0)",
+    )
+    g.add_argument(
+        "--terrain",
+        default=default,
+        metavar="FILE",
+        help="elevation data (GeoTIFF, DTED, SRTM .hgt, any raster GDAL reads, or a ground .npz "
+        "that dynfx exercise wrote); 'default': the built-in Monterey / Fort Ord DEM; 'flat': "
+        f"level ground (default: {default})",
+    )
+    g.add_argument(
+        "--extent",
+        type=float,
+        metavar="METRES",
+        help="the battlefield's side: crops the DEM around the origin, or the flat ground's size "
+        "(default: all the DEM covers; 10000 when flat)",
+    )
+
+
+def world_from_args(args: argparse.Namespace) -> World:
+    """The world the world options name; every mistake is one UserError line."""
+    from dynfx.terrain.frame import ORIGIN, WORLD_SIZE
+    from dynfx.terrain.world import World
+
+    origin: tuple[float, float, float] | None = None
+    if args.origin is not None:
+        if len(args.origin) not in (2, 3):
+            raise UserError(f"--origin takes LAT LON [ALT], got {len(args.origin)} numbers")
+        lat, lon, alt = (*args.origin, 0.0)[:3]
+        if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0 and abs(alt) < 1e5):
+            raise UserError(
+                f"--origin {lat:g} {lon:g} {alt:g}: not a latitude, longitude, altitude"
+            )
+        origin = (lat, lon, alt)
+    extent = args.extent
+    if extent is not None and not (extent > 0 and extent < 1e7):
+        raise UserError(f"--extent must be a positive number of metres, got {extent:g}")
+    if args.terrain == FLAT:
+        return World.flat(origin or ORIGIN, extent or WORLD_SIZE)
+    path = Path(args.terrain)
+    if args.terrain != DEFAULT and path.suffix == ".npz":
+        if origin is not None or extent is not None:
+            raise UserError(f"--terrain {path}: a saved ground keeps its own origin and extent")
+        return World.load(path)
+    from dynfx.terrain import elevation
+
+    if args.terrain == DEFAULT:
+        path = elevation.DEFAULT_DEM
+        origin = origin or ORIGIN  # the built-in battlefield keeps the default origin
+    ground = elevation.load_ground(path, origin=origin, extent=extent)
+    return World(ground.origin, ground.heightfield(), str(args.terrain))
 
 
 def add_transport_arguments(parser: argparse.ArgumentParser) -> None:

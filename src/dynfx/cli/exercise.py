@@ -29,6 +29,7 @@ def _fraction(text: str) -> float:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from dynfx.cli._common import add_world_arguments
     from dynfx.viewer.shell import add_viewer_arguments
 
     parser.add_argument(
@@ -110,11 +111,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="run without the 3D view (no frame-rate figures or screenshots)",
     )
+    add_world_arguments(parser)
     add_viewer_arguments(parser)
     parser.set_defaults(size=(960, 540))
 
 
 def run(args: argparse.Namespace) -> int:
+    from dynfx.cli._common import world_from_args
     from dynfx.exercise.plan import SITE, ExercisePlan
     from dynfx.exercise.targets import place_targets, write_target_model
     from dynfx.viewer.shell import has_display
@@ -139,6 +142,11 @@ def run(args: argparse.Namespace) -> int:
         )
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: is a file, expected a folder")
+    world = world_from_args(args)
+    x0, y0, x1, y1 = world.box
+    centre = ((x0 + x1) / 2.0, (y0 + y1) / 2.0)
+    spread = min(1200.0, 0.3 * min(x1 - x0, y1 - y0))
+    ground_file = out / "ground.npz"
     default_model = out / "models" / "target.egg"  # written once the plan is known to be good
     models = [str(m.resolve()) for m in args.models or [default_model]]
     plan = ExercisePlan(
@@ -154,15 +162,17 @@ def run(args: argparse.Namespace) -> int:
         reorder=args.reorder,
         cloud_file=str(args.cloud_file) if args.cloud_file else None,
         wind_file=str(args.wind) if args.wind else None,
-        targets=tuple(
-            place_targets(args.targets, models, args.seed, SITE, (5000.0, 5000.0), 1200.0)
-        ),
+        targets=tuple(place_targets(args.targets, models, args.seed, SITE, centre, spread)),
         out_dir=str(out),
+        origin=world.origin,
+        terrain=world.source,
+        ground_file=str(ground_file.resolve()),
     )
     try:
         out.mkdir(parents=True, exist_ok=True)
         if not args.models:
             write_target_model(default_model)
+        world.save(ground_file)
     except OSError as exc:
         raise UserError(f"--out {out}: cannot write there ({exc.strerror})") from None
     if not args.no_view and not args.offscreen and not has_display():
@@ -180,6 +190,12 @@ def run(args: argparse.Namespace) -> int:
         f"{plan.players} players (the last joins at {plan.late_join_at:.0f} s), "
         f"{len(plan.targets)} targets, {plan.duration_s:.0f} s + {args.settle:.0f} s settle, "
         f"loss {plan.loss:.0%}, out {out}"
+    )
+    g = world.ground
+    say(
+        f"terrain {world.source}: {(x1 - x0) / 1000:.1f} x {(y1 - y0) / 1000:.1f} km at "
+        f"{g.cell:g} m cells, heights {float(g.z.min()):.0f}..{float(g.z.max()):.0f} m, origin "
+        f"{world.origin[0]:.4f} {world.origin[1]:.4f}"
     )
     ex = Exercise(plan, out, load_forms(plan), settle_s=args.settle, progress=say)
     frames: dict[str, object] = {}

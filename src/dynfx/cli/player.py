@@ -14,6 +14,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         add_grid_view_arguments,
         add_simulation_address,
         add_transport_arguments,
+        add_world_arguments,
     )
 
     add_simulation_address(parser)
@@ -38,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--reconcile-interval", type=float, default=60.0, metavar="SECONDS")
     add_transport_arguments(parser)
+    add_world_arguments(parser)
     add_grid_view_arguments(parser)
 
 
@@ -48,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         parse_host_key,
         run_engine,
         transport_from_args,
+        world_from_args,
     )
     from dynfx.errors import UserError
     from dynfx.net.udp import UdpTransport, parse_addr
@@ -55,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_common(args)
     check_simulation_address(args)
+    world = world_from_args(args)  # a bad DEM fails here, before any socket or database
     if not args.fire_interval > 0:
         raise UserError(f"--fire-interval must be > 0 seconds, got {args.fire_interval}")
     if not args.reconcile_interval > 0:
@@ -86,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         speed=args.missile_speed,
     )
     transport = UdpTransport(tcfg)
-    engine = Player(config, wall=time.time)
+    engine = Player(config, wall=time.time, frame=world.frame, ground=world.ground)
 
     def summary() -> dict[str, Any]:
         return {
@@ -100,6 +104,8 @@ def run(args: argparse.Namespace) -> int:
             "joined_at": engine.joined_at,
             "last_reconciled": engine.last_reconciled,
             "digest": engine.matrix.digest(),
+            "heightfield_digest": world.ground.digest(),
+            "world": world.to_json(),
             "stats": engine.stats.to_json(),
         }
 

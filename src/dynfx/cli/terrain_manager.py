@@ -15,6 +15,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         add_grid_view_arguments,
         add_simulation_address,
         add_transport_arguments,
+        add_world_arguments,
     )
 
     add_simulation_address(parser)
@@ -30,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="announce craters as DIS 7 Point Object State PDUs too (for other simulators)",
     )
     add_transport_arguments(parser)
+    add_world_arguments(parser)
     add_grid_view_arguments(parser)
 
 
@@ -39,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
         check_simulation_address,
         run_engine,
         transport_from_args,
+        world_from_args,
     )
     from dynfx.errors import UserError
     from dynfx.net.udp import UdpTransport
@@ -49,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_common(args)
     check_simulation_address(args)
+    world = world_from_args(args)  # a bad DEM fails here, before any socket or database
     hosts, host_peers = read_host_file(args.hosts) if args.hosts else ([], [])
     tcfg = transport_from_args(args, host_peers)
     damage = DamageTable.load(args.damage) if args.damage else None
@@ -68,7 +72,14 @@ def run(args: argparse.Namespace) -> int:
     except UserError:
         transport.close()
         raise
-    engine = TerrainManager(config, wall=time.time, recorder=recorder, damage=damage)
+    engine = TerrainManager(
+        config,
+        wall=time.time,
+        recorder=recorder,
+        damage=damage,
+        frame=world.frame,
+        ground=world.ground,
+    )
 
     def summary() -> dict[str, Any]:
         return {
@@ -78,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
             "records": len(engine.matrix),
             "craters": engine.craters,
             "digest": engine.matrix.digest(),
+            "heightfield_digest": world.ground.digest(),
+            "world": world.to_json(),
             "stats": engine.stats.to_json(),
         }
 

@@ -45,8 +45,8 @@ def aim_at(plan: ExercisePlan, index: int) -> Any:
     def aim(rng: Any, launcher: tuple[float, float, float], shot: int) -> tuple[Any, Any]:
         if shot % 2 == 0 and shot // 2 < len(mine):
             t: Target = mine[shot // 2]
-            x, y, _ = t.position
-            return (x, y, 1.0), t.entity  # the hull, about a metre above the ground
+            x, y, z = t.position
+            return (x, y, z + 1.0), t.entity  # the hull, about a metre above the ground
         return None, None  # the engine's own choice: somewhere on open ground
 
     return aim
@@ -85,7 +85,10 @@ class ExerciseHost:
             reconcile_interval=RECONCILE_S,
             aim=aim_at(plan, index) if role == "player" else None,
         )
-        self.engine = Player(config, wall=time.time)
+        self.world = plan.world()
+        self.engine = Player(
+            config, wall=time.time, frame=self.world.frame, ground=self.world.ground
+        )
         self.blasts = TargetExplosions(plan.targets, forms, frame=self.engine.frame)
         self.faults = FaultInjector(
             FaultSpec(
@@ -180,6 +183,8 @@ class ExerciseHost:
             "objects": sum(1 for _ in m.visible()),
             "records": sum(1 for _ in m.records()),
             "terrain_digest": m.digest(),
+            "heightfield_digest": self.world.ground.digest(),
+            "craters_in_ground": len(self.world.ground.craters),
             "missiles_fired": self.engine.fired,
             "explosions": len(self.blasts.explosions),
             "explosion_digests": self.blasts.digests(),

@@ -107,6 +107,10 @@ class Exercise:
             "--tap",
             "{}:{}".format(*self.plan.tap),
         ]
+        if self.plan.ground_file is not None:  # the same ground bits as every other host
+            argv += ["--terrain", self.plan.ground_file]
+        else:
+            argv += ["--terrain", "flat", "--origin", *(repr(v) for v in self.plan.origin)]
         for a, p in self.plan.peers():
             if (a, p) != (addr, port):
                 argv += ["--peer", f"{a}:{p}"]

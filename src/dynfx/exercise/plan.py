@@ -16,6 +16,8 @@ from typing import Any
 from dynfx.errors import UserError
 from dynfx.exercise.targets import Target
 from dynfx.sansio import Addr
+from dynfx.terrain.frame import ORIGIN
+from dynfx.terrain.world import World
 
 #: The site ID every dynfx host of an exercise uses; host IDs are 1 (terrain manager), 2.. players.
 SITE = 1
@@ -45,6 +47,15 @@ class ExercisePlan:
     wind_file: str | None = None
     targets: tuple[Target, ...] = field(default_factory=tuple)
     out_dir: str = "out/exercise"
+    origin: tuple[float, float, float] = ORIGIN  # the local frame's origin: lat, lon, alt
+    terrain: str = "flat"  # what the ground was made from (a DEM's path, "default", "flat")
+    ground_file: str | None = None  # the ground every host loads (World.save); None: flat
+
+    def world(self) -> World:
+        """The exercise's world: the saved ground, or level ground at the origin."""
+        if self.ground_file is not None:
+            return World.load(Path(self.ground_file))
+        return World.flat(self.origin)
 
     def __post_init__(self) -> None:
         if not 1 <= self.players <= 32:
@@ -134,6 +145,8 @@ class ExercisePlan:
     def from_json(cls, d: dict[str, Any]) -> ExercisePlan:
         d = dict(d)
         d["targets"] = tuple(Target.from_json(t) for t in d.get("targets", []))
+        if "origin" in d:
+            d["origin"] = tuple(float(v) for v in d["origin"])
         return cls(**d)
 
     def save(self, path: Path) -> Path:

@@ -23,6 +23,7 @@ LATE_JOINER_CONVERGED = "late joiner converged"
 CRATERS_MADE = "craters made"
 TARGETS_EXPLODED = "targets exploded"
 EXPLOSIONS_IDENTICAL = "explosion fragments identical on every host"
+GROUND_IDENTICAL = "ground (height field) identical on every host"
 
 #: Explosions first seen later than this many seconds before the end are not compared: a missile
 #: launched just before firing stopped may land while the processes are being stopped.
@@ -86,6 +87,7 @@ def terrain_manager_host(
         "objects": sum(1 for r in records if r.get("appearance") != Appearance.DELETED),
         "records": len(records),
         "terrain_digest": (dump.get("digest") if dump else None) or "",
+        "heightfield_digest": tm.get("heightfield_digest", ""),
         "pdus_sent": _total(tm, "pdus_out"),
         "pdus_received": _total(tm, "pdus_in"),
         "stats": tm.get("stats", {}),
@@ -190,6 +192,7 @@ def verdict(
     *,
     tm_digest: str | None,
     digests: Mapping[str, str],
+    heightfield_digests: Mapping[str, str] | None = None,
     late: Mapping[str, Any],
     craters: int,
     explosions: ExplosionComparison,
@@ -203,7 +206,14 @@ def verdict(
         CRATERS_MADE: craters > 0,
         TARGETS_EXPLODED: len(explosions.digests) > 0,
         EXPLOSIONS_IDENTICAL: explosions.identical and (explosions.every_host_saw_all or loss > 0),
+        GROUND_IDENTICAL: ground_identical(heightfield_digests or {}),
     }
+
+
+def ground_identical(digests: Mapping[str, str]) -> bool:
+    """Every host's height field (the ground and its craters) has the terrain manager's digest."""
+    tm = digests.get(TERRAIN_MANAGER)
+    return bool(tm) and all(d == tm for d in digests.values())
 
 
 def exercise_settings(plan: ExercisePlan, settle_s: float) -> dict[str, Any]:
@@ -237,6 +247,7 @@ def report_doc(
     tm_digest = gathered.tm_dump.get("digest") if gathered.tm_dump else None
     craters = count_craters(gathered.tm_dump)
     digests = {h["name"]: h.get("terrain_digest", "") for h in hosts}
+    ground = {h["name"]: h.get("heightfield_digest", "") for h in hosts}
     explosions = compare_explosions(hosts, gathered.ended_at - EXPLOSION_GRACE_S)
     late = late_joiner(hosts, tm_digest, gathered.t0)
     return {
@@ -244,12 +255,19 @@ def report_doc(
         "verdict": verdict(
             tm_digest=tm_digest,
             digests=digests,
+            heightfield_digests=ground,
             late=late,
             craters=craters,
             explosions=explosions,
             loss=plan.loss,
         ),
-        "terrain": {"manager_digest": tm_digest, "digests": digests, "craters": craters},
+        "terrain": {
+            "manager_digest": tm_digest,
+            "digests": digests,
+            "heightfield_digests": ground,
+            "craters": craters,
+            "world": {"origin": list(plan.origin), "source": plan.terrain},
+        },
         "explosions": {k: sorted(v) for k, v in explosions.digests.items()},
         "explosions_missed": explosions.missed,
         "hosts": hosts,
@@ -268,6 +286,7 @@ def report_doc(
 __all__ = [
     "CRATERS_MADE",
     "EXPLOSIONS_IDENTICAL",
+    "GROUND_IDENTICAL",
     "LATE_JOINER_CONVERGED",
     "TARGETS_EXPLODED",
     "TERRAIN_IDENTICAL",
@@ -276,6 +295,7 @@ __all__ = [
     "compare_explosions",
     "count_craters",
     "exercise_settings",
+    "ground_identical",
     "host_rows",
     "late_joiner",
     "report_doc",

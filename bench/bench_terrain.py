@@ -12,8 +12,18 @@
 3. A late joiner reconciling 65,535 entities (three owning hosts): wall-clock seconds until its
    matrix equals the terrain manager's (in process, fake network clock; the reply rate limit sets
    the network time, reported too); baseline: only decoding the same Reply Object pages.
+4. dem_load: loading a real DEM as the exercise's ground -- dynfx.terrain.elevation.load_ground of
+   the 1201 x 1201 DTED level 1 tile in ../shared/data (its whole footprint: crop, reprojection
+   onto the ENU grid, datum) -- beside rasterio's plain read of the same file, best of 3 each, in
+   the same run. Skipped (with the reason) without rasterio or ../shared.
+5. heightfield: (a) HeightField.height over 10 M random points (1 M unless --full) of a
+   1001 x 1001 grid, beside a plain numpy bilinear interpolation of the same grid (and scipy's
+   RegularGridInterpolator when installed), best of 3, ratio reported; (b) applying one 20 m crater
+   (rx = ry = 10 m, 2.5 m deep) on a 10 km x 10 km field of 10 m cells: median / p95 milliseconds
+   over 200 random places (target: median <= 1 ms), beside numpy copying the affected base window
+   and numpy computing the crater's offsets alone. "machine" gives the CPU model, cores and load.
 
-    .venv/bin/python bench/bench_terrain.py [--full]
+    .venv/bin/python bench/bench_terrain.py [--full] [--only SECTION[,SECTION...]]
 """
 
 from __future__ import annotations
@@ -21,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import platform
 import random
 import socket
 import subprocess
@@ -29,6 +40,8 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from dynfx.dis import Detonation, Header, RequestId, decode_datagram, encode_pdu
 from dynfx.netsim.simnet import SimNet
@@ -330,19 +343,211 @@ def late_joiner_udp(n: int, hosts: int = 3) -> dict[str, Any]:
     }
 
 
+DTED = Path(__file__).resolve().parents[2] / "shared" / "data" / "terrain" / "n33_w116_3arc_v2.dt1"
+
+
+def dem_load(repeats: int = 3) -> dict[str, Any]:
+    """load_ground of the DTED tile (whole footprint) against rasterio's plain read of it."""
+    try:
+        import rasterio
+    except ImportError:
+        return {"skipped": "rasterio is not installed (the 'terrain' extra)"}
+    if not DTED.is_file():
+        return {"skipped": f"{DTED} not found (../shared is absent)"}
+    from dynfx.terrain.elevation import load_ground
+
+    def plain() -> Any:
+        with rasterio.open(DTED) as ds:
+            return ds.read(1)
+
+    def best(fn: Any) -> tuple[float, Any]:
+        times, out = [], None
+        for _ in range(repeats):
+            t = time.perf_counter()
+            out = fn()
+            times.append(time.perf_counter() - t)
+        return min(times), out
+
+    t_read, a = best(plain)
+    t_load, g = best(lambda: load_ground(DTED))
+    return {
+        "file": DTED.name,
+        "source_cells": list(a.shape),
+        "grid_nodes": list(g.z.shape),
+        "cell_m": g.cell,
+        "box_m": [round(v, 1) for v in g.box],
+        "seconds_load_ground": round(t_load, 4),
+        "seconds_rasterio_read": round(t_read, 4),
+        "ratio": round(t_load / t_read, 1),
+        "repeats": repeats,
+    }
+
+
+def machine() -> dict[str, Any]:
+    """What ran the bench: CPU model, cores, load (timings from a busy machine read slower)."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu_model": model,
+        "cpu_count": os.cpu_count(),
+        "cpus_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+        "load_average_1_5_15min": [round(v, 2) for v in os.getloadavg()],
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+    }
+
+
+def _bilinear_reference(z: Any, x0: float, y0: float, cell: float, x: Any, y: Any) -> Any:
+    """Plain numpy bilinear interpolation of grid ``z`` (float64) at points, edges clamped."""
+    ny, nx = z.shape[0] - 1, z.shape[1] - 1
+    fx = np.clip((x - x0) / cell, 0.0, nx)
+    fy = np.clip((y - y0) / cell, 0.0, ny)
+    i = np.minimum(fx.astype(np.intp), nx - 1)
+    j = np.minimum(fy.astype(np.intp), ny - 1)
+    u, v = fx - i, fy - j
+    return (z[j, i] * (1 - u) + z[j, i + 1] * u) * (1 - v) + (
+        z[j + 1, i] * (1 - u) + z[j + 1, i + 1] * u
+    ) * v
+
+
+def heightfield(points: int, craters: int = 200, repeats: int = 3) -> dict[str, Any]:
+    """(a) HeightField.height over ``points`` random points of a 1001 x 1001 grid (10 m cells),
+    beside a plain numpy bilinear interpolation (scipy's RegularGridInterpolator too, if
+    installed), best of ``repeats``; (b) one 20 m crater (rx = ry = 10 m, 2.5 m deep) applied on
+    the 10 km x 10 km field: per-crater milliseconds over ``craters`` random places, beside
+    copying the affected base window with numpy and computing the crater's millimetre offsets
+    alone (numpy, no tiles)."""
+    from dynfx.terrain.craters import CraterShape
+    from dynfx.terrain.heightfield import HeightField
+
+    rng = np.random.default_rng(17)
+    g = np.arange(1001) * 10.0
+    z = 300.0 + 120.0 * np.sin(g[None, :] / 900.0) * np.cos(g[:, None] / 1300.0)
+    z = (z + rng.normal(0.0, 2.0, z.shape)).astype(np.float32)
+    hf = HeightField(z, 0.0, 0.0, 10.0)
+    x = rng.uniform(0.0, 10_000.0, points)
+    y = rng.uniform(0.0, 10_000.0, points)
+    z64 = z.astype(np.float64)
+
+    def best(fn: Any) -> tuple[float, Any]:
+        times, out = [], None
+        for _ in range(repeats):
+            t = time.perf_counter()
+            out = fn()
+            times.append(time.perf_counter() - t)
+        return min(times), out
+
+    t_hf, h_hf = best(lambda: hf.height(x, y))
+    t_ref, h_ref = best(lambda: _bilinear_reference(z64, 0.0, 0.0, 10.0, x, y))
+    query: dict[str, Any] = {
+        "grid_nodes": [1001, 1001],
+        "cell_m": 10.0,
+        "points": points,
+        "repeats": repeats,
+        "seconds_heightfield": round(t_hf, 4),
+        "points_per_s_heightfield": round(points / t_hf),
+        "seconds_numpy_reference": round(t_ref, 4),
+        "points_per_s_numpy_reference": round(points / t_ref),
+        "ratio_to_numpy_reference": round(t_hf / t_ref, 3),
+        "max_abs_difference_m": float(np.abs(h_hf - h_ref).max()),
+    }
+    try:
+        from scipy.interpolate import RegularGridInterpolator
+    except ImportError:
+        query["scipy"] = "not installed"
+    else:
+        rgi = RegularGridInterpolator((g, g), z64)
+        t_sp, _ = best(lambda: rgi(np.stack([y, x], axis=-1)))
+        query["seconds_scipy_rgi"] = round(t_sp, 4)
+        query["ratio_to_scipy_rgi"] = round(t_hf / t_sp, 3)
+    del h_hf, h_ref
+
+    # (b) craters on the same field; the same places for the crater and the baselines
+    centres = rng.uniform(100.0, 9900.0, (craters, 2))
+    shapes = [CraterShape(float(cx), float(cy), 10.0, 10.0, 2.5) for cx, cy in centres]
+    for n, s in enumerate(shapes[:20]):  # warm up (first tiles, caches), then forget them
+        hf.set_crater((9, 9, n), s)
+    for n in range(20):
+        hf.set_crater((9, 9, n), None)
+    add_ms, remove_ms, copy_ms, offsets_ms, cells = [], [], [], [], []
+    for n, s in enumerate(shapes):
+        t = time.perf_counter()
+        w = hf.set_crater((1, 10, n + 1), s)
+        add_ms.append((time.perf_counter() - t) * 1e3)
+        assert w is not None
+        cells.append((w.i1 - w.i0) * (w.j1 - w.j0))
+        t = time.perf_counter()
+        _ = hf.z[w.j0 : w.j1 + 1, w.i0 : w.i1 + 1].copy()
+        copy_ms.append((time.perf_counter() - t) * 1e3)
+        t = time.perf_counter()
+        xs = np.asarray(hf.x0 + np.arange(w.i0 * hf.k, w.i1 * hf.k + 1) * hf.fine, np.float64)
+        ys = np.asarray(hf.y0 + np.arange(w.j0 * hf.k, w.j1 * hf.k + 1) * hf.fine, np.float64)
+        _ = np.rint(s.offsets(xs[None, :], ys[:, None]) * 1000.0).astype(np.int32)
+        offsets_ms.append((time.perf_counter() - t) * 1e3)
+    t_q, _ = best(lambda: hf.height(x, y))
+    for n in range(len(shapes)):
+        t = time.perf_counter()
+        hf.set_crater((1, 10, n + 1), None)
+        remove_ms.append((time.perf_counter() - t) * 1e3)
+
+    def stats(ms: list[float]) -> dict[str, float]:
+        a = np.asarray(ms)
+        return {"median_ms": round(float(np.median(a)), 4), "p95_ms": round(float(np.percentile(a, 95)), 4),
+                "max_ms": round(float(a.max()), 4)}  # fmt: skip
+
+    crater = {
+        "field_m": [10_000.0, 10_000.0],
+        "cell_m": 10.0,
+        "fine_cell_m": hf.fine,
+        "crater": {"rx_m": 10.0, "ry_m": 10.0, "depth_m": 2.5},
+        "craters": craters,
+        "base_cells_per_crater_median": float(np.median(cells)),
+        "apply": stats(add_ms),
+        "remove": stats(remove_ms),
+        "target_median_ms": 1.0,
+        "baseline_numpy_copy_of_window": stats(copy_ms),
+        "baseline_numpy_offsets_only": stats(offsets_ms),
+        "ratio_median_to_copy": round(float(np.median(add_ms) / np.median(copy_ms)), 1),
+        "ratio_median_to_offsets_only": round(float(np.median(add_ms) / np.median(offsets_ms)), 2),
+        "height_points_per_s_with_craters": round(points / t_q),
+        "back_to_pristine": hf.digest() == HeightField(z, 0.0, 0.0, 10.0).digest(),
+    }
+    return {"query": query, "crater": crater}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--full", action="store_true", help="full sizes (DYNFX_FULL=1 does the same)")
+    ap.add_argument(
+        "--only",
+        metavar="SECTION[,SECTION...]",
+        help="run only these sections (ethernet, throughput, late_joiner, late_joiner_udp, dem_load, heightfield)",
+    )
     args = ap.parse_args()
     full = args.full or os.environ.get("DYNFX_FULL") == "1"
-    doc = {
-        "bench": "terrain",
-        "full": full,
-        "ethernet": [ethernet(r, 60.0 if full else 20.0) for r in (30, 60)],
-        "throughput": throughput(200_000 if full else 30_000),
-        "late_joiner": late_joiner(65_535 if full else 16_384),
-        "late_joiner_udp": late_joiner_udp(65_535 if full else 16_384),
+    sections: dict[str, Any] = {
+        "ethernet": lambda: [ethernet(r, 60.0 if full else 20.0) for r in (30, 60)],
+        "throughput": lambda: throughput(200_000 if full else 30_000),
+        "late_joiner": lambda: late_joiner(65_535 if full else 16_384),
+        "late_joiner_udp": lambda: late_joiner_udp(65_535 if full else 16_384),
+        "dem_load": lambda: dem_load(5 if full else 3),  # about 2 s
+        "heightfield": lambda: heightfield(10_000_000 if full else 1_000_000),  # about 3 s (CI)
     }
+    chosen = list(sections) if args.only is None else args.only.split(",")
+    unknown = [c for c in chosen if c not in sections]
+    if unknown:
+        ap.error(
+            f"--only: unknown section(s) {', '.join(unknown)} (choose from {', '.join(sections)})"
+        )
+    doc: dict[str, Any] = {"bench": "terrain", "full": full, "machine": machine()}
+    for name in chosen:
+        doc[name] = sections[name]()
     print(json.dumps(doc, indent=1))
     return 0
 

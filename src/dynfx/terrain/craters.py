@@ -10,7 +10,13 @@ with ``rho`` the elliptical distance from the centre in units of the radius, is
 
 with the rim height ``h = 3 d / 8``: the bowl's volume ``pi R^2 (d - h) / 2`` then equals the
 rim's ``5 pi h R^2 / 6``, so the crater conserves volume (the dug soil is the rim). Only ``+ - * /``
-and ``sqrt`` are used, which IEEE 754 rounds exactly, so every host computes the same bits.
+and ``sqrt`` are used, which IEEE 754 rounds exactly, so every host computes the same bits; a
+crater turned by a heading psi other than 0 also uses ``cos``/``sin``, whose last bit may differ
+between C libraries (dynfx's own craters have psi 0).
+
+A record larger than :data:`MAX_RADIUS_M` or deeper than :data:`MAX_DEPTH_M` deforms nothing (every
+host refuses it alike): the Create/Modify fields are any float32, and a remote 1e30 m crater must
+not exhaust memory or overflow the millimetre offsets.
 """
 
 from __future__ import annotations
@@ -28,6 +34,9 @@ from dynfx.terrain.matrix import HostKey, Record
 RIM = 3.0 / 8.0
 #: the outer edge of the rim's slope, in radii
 REACH = 2.0
+#: the largest crater that deforms the ground (a 500 m bowl; the default table's largest is 120 m)
+MAX_RADIUS_M = 250.0
+MAX_DEPTH_M = 100.0
 
 F64 = npt.NDArray[np.float64]
 CraterKey = tuple[int, int, int]  # (site, host, object ID): the canonical order
@@ -72,7 +81,7 @@ def crater_shape(rec: Record) -> CraterShape | None:
     rx = (rec.length[1] - rec.length[0]) / 2.0
     ry = (rec.width[1] - rec.width[0]) / 2.0
     depth = -rec.height[0]
-    if not (rx > 0.0 and ry > 0.0 and depth > 0.0):
+    if not (0.0 < rx <= MAX_RADIUS_M and 0.0 < ry <= MAX_RADIUS_M and 0.0 < depth <= MAX_DEPTH_M):
         return None
     if not all(math.isfinite(v) for v in (rx, ry, depth, *rec.location, rec.orientation[0])):
         return None

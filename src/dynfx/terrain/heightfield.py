@@ -125,16 +125,21 @@ class HeightField:
         return (self.x0, self.y0, self.x0 + self.nx * self.cell, self.y0 + self.ny * self.cell)
 
     def contains(self, x: npt.ArrayLike, y: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """Whether points lie in the field (a micrometre's slack: an ECEF round trip moves a point
+        on the edge by about a nanometre)."""
         x0, y0, x1, y1 = self.bounds
+        x0, y0, x1, y1 = x0 - 1e-6, y0 - 1e-6, x1 + 1e-6, y1 + 1e-6
         xa, ya = np.asarray(x, np.float64), np.asarray(y, np.float64)
         out: npt.NDArray[np.bool_] = (xa >= x0) & (xa <= x1) & (ya >= y0) & (ya <= y1)
         return out
 
     # -- queries ---------------------------------------------------------------------------------
     def height(self, x: npt.ArrayLike, y: npt.ArrayLike) -> F64:
-        """Bilinear height at points (arrays of one shape); outside the field, the nearest edge's."""
-        xa = np.asarray(x, dtype=np.float64)
-        ya = np.asarray(y, dtype=np.float64)
+        """Bilinear height at points (arrays of one shape, or scalars); outside the field, the
+        nearest edge's."""
+        xa, ya = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(y, np.float64))
+        shape = xa.shape
+        xa, ya = xa.ravel(), ya.ravel()
         fx = np.clip((xa - self.x0) / self.cell, 0.0, self.nx)
         fy = np.clip((ya - self.y0) / self.cell, 0.0, self.ny)
         i = np.minimum(fx.astype(np.intp), self.nx - 1)
@@ -149,7 +154,7 @@ class HeightField:
             m = t >= 0
             if m.any():
                 out[m] += self._offset_in(t[m], u[m], v[m])
-        return out
+        return out.reshape(shape)
 
     def _offset_in(self, t: I32, u: F64, v: F64) -> F64:
         """Bilinear deformation (metres) at fractions ``u, v`` of tiled cells ``t``."""
@@ -321,7 +326,7 @@ class HeightField:
                     self._tile_of[j, i] = t
                 tile = self._tiles[t]
                 tile += block
-                if sign < 0 and not tile.any():
+                if not tile.any():  # back to level: freed, so the sparse form stays canonical
                     self._tile_of[j, i] = -1
                     self._free.append(t)
         return Window(i0, j0, i1, j1)

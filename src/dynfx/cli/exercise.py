@@ -162,7 +162,11 @@ def run(args: argparse.Namespace) -> int:
         reorder=args.reorder,
         cloud_file=str(args.cloud_file) if args.cloud_file else None,
         wind_file=str(args.wind) if args.wind else None,
-        targets=tuple(place_targets(args.targets, models, args.seed, SITE, centre, spread)),
+        targets=tuple(
+            place_targets(
+                args.targets, models, args.seed, SITE, centre, spread, ground=world.ground
+            )
+        ),
         out_dir=str(out),
         origin=world.origin,
         terrain=world.source,

@@ -7,6 +7,14 @@ of the plan's targets starts that target's explosion in the physical motion mode
 carries. Nothing else goes into it, so every host computes the same fragments; each host reports a
 digest of the fragments at a fixed time after the detonation (:data:`CHECK_S`) and the orchestrator
 compares them.
+
+With a ground (a height field) the fragments fly in the target's *level frame* -- its position,
+turned by its heading, z up -- and bounce and come to rest on the ground as it is at each step,
+craters included; a tilted target's fragments start tilted by its pitch and roll (so a view draws
+the fragments under a node placed at the position with the heading only, and the intact model
+with ``setHpr(heading, pitch, roll)``). Hosts agree on the fragments as long as they agree on the
+ground near the target, which they do but for a crater that reaches one host before the
+detonation and another after it.
 """
 
 from __future__ import annotations
@@ -26,11 +34,13 @@ from dynfx.explosions.physical import (
     EventId,
     FragmentState,
     PhysicalParams,
+    Terrain,
     advance,
     advance_to,
     detonate,
 )
 from dynfx.terrain.frame import Frame
+from dynfx.terrain.heightfield import HeightField
 
 #: Seconds after its detonation at which each host digests an explosion's fragments.
 CHECK_S = 2.0
@@ -46,14 +56,16 @@ class Explosion:
 
     target: Target
     event: EventId
-    impact_model: tuple[float, float, float]  # impact point in the target model's coordinates
+    # the impact point in the target's level frame (the model's coordinates, when it is level)
+    impact_model: tuple[float, float, float]
     started: float  # this host's clock when the Detonation PDU arrived
     state: FragmentState
     digest: str
 
 
 def _to_model(target: Target, p: np.ndarray) -> np.ndarray:
-    """A local-terrain point in the target model's coordinates (translation, then heading)."""
+    """A local-terrain point in the target's level frame (translation, then heading): the model's
+    coordinates when the target stands level."""
     d = p - np.asarray(target.position, dtype=np.float64)
     h = math.radians(target.heading_deg)
     c, s = math.cos(h), math.sin(h)
@@ -71,7 +83,8 @@ def fragments_digest(state: FragmentState) -> str:
 
 @dataclass
 class TargetExplosions:
-    """The plan's targets on one host, and their explosions when hit."""
+    """The plan's targets on one host, and their explosions when hit; ``ground``: the height
+    field the fragments fall on (None: the plane z = 0)."""
 
     targets: tuple[Target, ...]
     forms: Mapping[str, ExplodableForm]  # model path -> explodable form
@@ -79,6 +92,7 @@ class TargetExplosions:
     params: PhysicalParams = field(default_factory=PhysicalParams)
     explosions: dict[tuple[int, int, int], Explosion] = field(default_factory=dict)
     ignored: int = 0
+    ground: HeightField | None = None
 
     def observe(self, pdu: Detonation, now: float) -> Explosion | None:
         """Start the explosion a Detonation PDU asks for (once per target); returns it, or None."""
@@ -94,7 +108,12 @@ class TargetExplosions:
         local = _to_model(target, impact)
         event = EventId(*(int(x) for x in pdu.event_id))
         form = self.forms[target.model]
-        state0 = detonate(form, local, event, self.params, ground_z=0.0)
+        tilt = (target.pitch_deg, target.roll_deg)
+        if self.ground is None:
+            state0 = detonate(form, local, event, self.params, ground_z=0.0, tilt_deg=tilt)
+        else:
+            terrain = Terrain(self.ground, target.position, target.heading_deg)
+            state0 = detonate(form, local, event, self.params, terrain=terrain, tilt_deg=tilt)
         check = advance(self.params, state0, round(CHECK_S * self.params.step_hz))
         ex = Explosion(
             target=target,

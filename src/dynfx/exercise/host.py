@@ -89,7 +89,9 @@ class ExerciseHost:
         self.engine = Player(
             config, wall=time.time, frame=self.world.frame, ground=self.world.ground
         )
-        self.blasts = TargetExplosions(plan.targets, forms, frame=self.engine.frame)
+        self.blasts = TargetExplosions(
+            plan.targets, forms, frame=self.engine.frame, ground=self.world.ground
+        )
         self.faults = FaultInjector(
             FaultSpec(
                 loss=plan.loss,

@@ -1,5 +1,10 @@
 """Targets of the exercise: where they stand, which entity each is, and the default target model.
 
+On a height field a target stands on the ground, tilted to the slope under it: its pose is its
+position, its heading and Panda3D's pitch and roll (``setHpr(heading, pitch, roll)``, pitch about
+the model's +x after its roll about +y) that turn the model's up onto the ground's normal
+(:func:`stand_on`).
+
 The default model is generated here (numpy-free, stdlib only) as a small Panda3D egg file — a tracked
 vehicle of boxes: hull, tracks, turret and gun, about 100 triangles — so the exercise runs without any
 third-party model. ``--models`` replaces it with any model the viewer can load (OpenFlight, glTF …).
@@ -9,8 +14,12 @@ from __future__ import annotations
 
 import math
 import random
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the module itself stays stdlib-only
+    from dynfx.terrain.heightfield import HeightField
 
 #: (name, centre xyz, half extents xyz, RGBA) in metres; +y is the gun's direction.
 _BOXES: tuple[
@@ -97,20 +106,41 @@ def write_target_model(path: Path) -> Path:
     return path
 
 
+Pose = tuple[float, float, float, float, float, float]
+
+
 @dataclass(frozen=True)
 class Target:
-    """A target vehicle: a DIS entity at a fixed place on the terrain, and the model that explodes."""
+    """A target vehicle: a DIS entity at a fixed place on the terrain, and the model that explodes.
+
+    ``pitch_deg`` and ``roll_deg`` tilt it in its level frame (the frame of its position and
+    heading) as Panda3D's ``setHpr(heading_deg, pitch_deg, roll_deg)`` does: 0 on level ground.
+    """
 
     entity: tuple[int, int, int]  # site, application, entity
     position: tuple[float, float, float]  # local terrain metres (east, north, up)
     heading_deg: float
     model: str
+    pitch_deg: float = 0.0
+    roll_deg: float = 0.0
+
+    @property
+    def pose(self) -> Pose:
+        """(x, y, z, heading, pitch, roll): metres and degrees."""
+        x, y, z = self.position
+        return (x, y, z, self.heading_deg, self.pitch_deg, self.roll_deg)
+
+    @property
+    def tilted(self) -> bool:
+        return self.pitch_deg != 0.0 or self.roll_deg != 0.0
 
     def to_json(self) -> dict[str, object]:
         return {
             "entity": list(self.entity),
             "position": list(self.position),
             "heading_deg": self.heading_deg,
+            "pitch_deg": self.pitch_deg,
+            "roll_deg": self.roll_deg,
             "model": self.model,
         }
 
@@ -124,24 +154,66 @@ class Target:
             position=(float(p[0]), float(p[1]), float(p[2])),
             heading_deg=float(str(d["heading_deg"])),
             model=str(d["model"]),
+            pitch_deg=float(str(d.get("pitch_deg", 0.0))),
+            roll_deg=float(str(d.get("roll_deg", 0.0))),
         )
+
+
+def slope_angles(normal: tuple[float, float, float], heading_deg: float) -> tuple[float, float]:
+    """(pitch, roll) in degrees that turn a model of heading ``heading_deg`` so that its up
+    (+z) is the unit ``normal`` (terrain ENU): with ``(a, b, c)`` the normal in the level frame,
+    ``R_x(pitch) R_y(roll) (0, 0, 1) = (sin roll, -cos roll sin pitch, cos roll cos pitch)``."""
+    h = math.radians(heading_deg)
+    c, s = math.cos(h), math.sin(h)
+    nx, ny, nz = normal
+    a = c * nx + s * ny
+    b = c * ny - s * nx
+    roll = math.degrees(math.asin(max(-1.0, min(1.0, a))))
+    pitch = math.degrees(math.atan2(-b, nz))
+    return pitch, roll
+
+
+def stand_on(target: Target, ground: HeightField) -> Target:
+    """``target`` on ``ground``: at its height under the target (millimetres), tilted to the
+    slope there (pitch and roll to a hundredth of a degree), its heading kept."""
+    x, y, _ = target.position
+    z = float(ground.height([x], [y])[0])
+    n = ground.normal([x], [y])[0]
+    pitch, roll = slope_angles((float(n[0]), float(n[1]), float(n[2])), target.heading_deg)
+    return replace(
+        target,
+        position=(x, y, round(z, 3)),
+        pitch_deg=round(pitch, 2) + 0.0,  # no -0.0
+        roll_deg=round(roll, 2) + 0.0,
+    )
 
 
 def place_targets(
-    count: int, models: list[str], seed: int, site: int, centre: tuple[float, float], spread: float
+    count: int,
+    models: list[str],
+    seed: int,
+    site: int,
+    centre: tuple[float, float],
+    spread: float,
+    *,
+    ground: HeightField | None = None,
 ) -> list[Target]:
-    """``count`` targets around ``centre`` (seeded), cycling through ``models``."""
+    """``count`` targets around ``centre`` (seeded), cycling through ``models``; on ``ground``
+    (:func:`stand_on`) when one is given, else level at z = 0. On a ground a vehicle stands on
+    land: a place in the water (elevation below 0 m) is drawn again, up to 50 times."""
     rng = random.Random(seed * 7919 + 17)
     out = []
     for i in range(count):
-        x = centre[0] + rng.uniform(-spread, spread)
-        y = centre[1] + rng.uniform(-spread, spread)
-        out.append(
-            Target(
-                entity=(site, 100, i + 1),
-                position=(round(x, 2), round(y, 2), 0.0),
-                heading_deg=round(rng.uniform(0.0, 360.0), 1),
-                model=models[i % len(models)],
-            )
+        for _ in range(50):
+            x = centre[0] + rng.uniform(-spread, spread)
+            y = centre[1] + rng.uniform(-spread, spread)
+            if ground is None or float(ground.elevation(x, y)) >= 0.0:
+                break
+        t = Target(
+            entity=(site, 100, i + 1),
+            position=(round(x, 2), round(y, 2), 0.0),
+            heading_deg=round(rng.uniform(0.0, 360.0), 1),
+            model=models[i % len(models)],
         )
+        out.append(t if ground is None else stand_on(t, ground))
     return out

@@ -3,7 +3,9 @@ explosions (:mod:`dynfx.explosions.physical`) together on the global step grid.
 
 Each explosion's fragments come out bit for bit as if it had been stepped alone with
 :func:`dynfx.explosions.physical.step`: both run :func:`dynfx.explosions.physical.flight_step`,
-whose arithmetic is element-wise.
+whose arithmetic is element-wise. Explosions on a :class:`~dynfx.explosions.physical.Terrain`
+keep it: each fragment carries its explosion's level frame, and fragments over different ground
+(a plane, or another height field) are stepped in separate calls of the same kernel.
 """
 
 from __future__ import annotations
@@ -16,11 +18,13 @@ from numpy.typing import NDArray
 from dynfx.explosions.physical import (
     FragmentState,
     PhysicalParams,
+    TerrainView,
     advance,
     flight_step,
     step,
     step_index,
 )
+from dynfx.terrain.heightfield import HeightField
 
 F64 = NDArray[np.float64]
 
@@ -54,6 +58,11 @@ class ExplosionBatch:
         self.free = np.zeros(0, dtype=bool)
         self.ground = np.zeros(0)
         self.start = np.zeros(0, dtype=np.int64)
+        # the height fields fragments fall on, and per fragment: which (-1: the plane ``ground``)
+        # and its explosion's level frame (origin, heading's cosine and sine)
+        self.fields: list[HeightField] = []
+        self.field_of = np.zeros(0, dtype=np.int64)
+        self.frames = np.zeros((5, 0))
 
     def __len__(self) -> int:
         return len(self._meta)
@@ -94,8 +103,19 @@ class ExplosionBatch:
         self.normals = cat([self.normals, state.normals])
         self.resting = cat([self.resting, state.resting])
         self.free = cat([self.free, state.free])
-        self.ground = cat([self.ground, np.full(len(state.centres), state.ground_z)])
-        self.start = cat([self.start, np.full(len(state.centres), state.start_step, np.int64)])
+        m = len(state.centres)
+        self.ground = cat([self.ground, np.full(m, state.ground_z)])
+        self.start = cat([self.start, np.full(m, state.start_step, np.int64)])
+        which, frame = -1, [0.0, 0.0, 0.0, 1.0, 0.0]
+        if state.terrain is not None:
+            view = state.terrain.view()
+            f = view.field
+            which = next((i for i, g in enumerate(self.fields) if g is f), len(self.fields))
+            if which == len(self.fields):
+                self.fields.append(f)
+            frame = [float(a) for a in (view.ox, view.oy, view.oz, view.c, view.s)]
+        self.field_of = cat([self.field_of, np.full(m, which, np.int64)])
+        self.frames = cat([self.frames, np.repeat(np.array(frame)[:, None], m, axis=1)], axis=1)
         return len(self._meta) - 1
 
     def advance_to(self, t: float) -> None:
@@ -105,28 +125,41 @@ class ExplosionBatch:
         self.advance_steps(step_index(t, self.params.step_hz) - self.global_step)
 
     def advance_steps(self, steps: int) -> None:
-        p = self.params
         for _ in range(max(0, steps)):
             assert self.global_step is not None
             g = self.global_step + 1
             idx = np.flatnonzero(~self.resting & (self.start < g))
-            if idx.size:
-                expired = (g - self.start[idx]) >= p.lifetime * p.step_hz
-                x, v, w, dq, q, stop = flight_step(
-                    p,
-                    self.centres[idx],
-                    self.velocities[idx],
-                    self.spins[idx],
-                    self.spin_steps[idx],
-                    self.orientations[idx],
-                    self.normals[idx],
-                    self.ground[idx],
-                    expired,
-                )
-                self.centres[idx], self.velocities[idx], self.spins[idx] = x, v, w
-                self.spin_steps[idx], self.orientations[idx] = dq, q
-                self.resting[idx] = stop
+            if idx.size and not self.fields:
+                self._step(idx, g, self.ground[idx])
+            elif idx.size:
+                which = self.field_of[idx]
+                for k in np.unique(which):
+                    sub = idx[which == k]
+                    if k < 0:
+                        self._step(sub, g, self.ground[sub])
+                    else:
+                        ox, oy, oz, c, s = self.frames[:, sub]
+                        self._step(sub, g, TerrainView(self.fields[int(k)], ox, oy, oz, c, s))
             self.global_step = g
+
+    def _step(self, idx: NDArray[np.intp], g: int, ground: F64 | TerrainView) -> None:
+        """One internal step (to global step ``g``) of the moving fragments ``idx``."""
+        p = self.params
+        expired = (g - self.start[idx]) >= p.lifetime * p.step_hz
+        x, v, w, dq, q, stop = flight_step(
+            p,
+            self.centres[idx],
+            self.velocities[idx],
+            self.spins[idx],
+            self.spin_steps[idx],
+            self.orientations[idx],
+            self.normals[idx],
+            ground,
+            expired,
+        )
+        self.centres[idx], self.velocities[idx], self.spins[idx] = x, v, w
+        self.spin_steps[idx], self.orientations[idx] = dq, q
+        self.resting[idx] = stop
 
     def state(self, handle: int) -> FragmentState:
         """One explosion's state now (copies)."""

@@ -15,7 +15,13 @@ What the thesis's conclusion asked for, with every constant in :class:`PhysicalP
   spin drawn at detonation.
 - **Ground**: fragments bounce (restitution, friction), and below ``rest_speed`` lie down flat on
   the ground and stay; after ``lifetime`` seconds every fragment is at rest and the debris can be
-  handed over as a destructible entity (rubble).
+  handed over as a destructible entity (rubble). The ground is a plane ``ground_z``, or a
+  :class:`Terrain`: a :class:`~dynfx.terrain.heightfield.HeightField` (craters included, read as
+  it is at each step) under the explosion's *level frame* -- its origin a point of the terrain, its
+  axes east/north/up turned by a heading, so a target's model coordinates when it stands level.
+  On terrain a fragment bounces about the ground's normal (the normal share of its velocity
+  reflected with ``restitution``, the tangential share losing ``ground_friction``) and lies down
+  flat on the slope; where the ground is level this is exactly the plane's arithmetic.
 
 Determinism: the step is fixed (``step_hz``), so any frame rate sees the same states at the same
 simulation time; random choices come from SplitMix64 seeded from the detonation's DIS event ID; the
@@ -27,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from dataclasses import field as _field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +42,7 @@ from dynfx.explosions.form import ExplodableForm
 from dynfx.explosions.geometry import corner_mean
 from dynfx.explosions.pose import (
     align,
+    all_vertices,
     dot3,
     identity,
     normalise3,
@@ -44,9 +52,11 @@ from dynfx.explosions.pose import (
     rotate,
     small_rotation,
 )
+from dynfx.terrain.heightfield import HeightField
 
 F64 = NDArray[np.float64]
 B = NDArray[np.bool_]
+Index = NDArray[np.intp]
 
 _MASK64 = (1 << 64) - 1
 
@@ -121,6 +131,97 @@ class PhysicalParams:
 
 
 @dataclass(frozen=True)
+class TerrainView:
+    """A height field seen from level frames, one for all fragments or one per fragment:
+    origins ``(ox, oy, oz)`` (terrain ENU metres) and headings as ``c = cos``, ``s = sin``
+    (scalars, or (m,) arrays aligned with the fragments). A frame point ``(x, y)`` is the
+    terrain point ``(ox + c x - s y, oy + s x + c y)``.
+
+    What :func:`flight_step` takes as its ``ground``; element-wise IEEE-754 arithmetic and the
+    field's bilinear heights, so a fragment gets the same bits whichever others share the view.
+    """
+
+    field: HeightField
+    ox: F64 | float
+    oy: F64 | float
+    oz: F64 | float
+    c: F64 | float
+    s: F64 | float
+
+    def take(self, sel: Index) -> TerrainView:
+        """The view of the fragments ``sel`` (indices into the arrays; scalars stay)."""
+
+        def pick(a: F64 | float) -> F64 | float:
+            return a[sel] if isinstance(a, np.ndarray) else a
+
+        return TerrainView(
+            self.field, pick(self.ox), pick(self.oy), pick(self.oz), pick(self.c), pick(self.s)
+        )
+
+    def _world(self, x: F64, y: F64) -> tuple[F64, F64]:
+        return self.ox + self.c * x - self.s * y, self.oy + self.s * x + self.c * y
+
+    def height(self, x: F64, y: F64) -> F64:
+        """The ground's height (frame metres) under frame points ``x, y``."""
+        wx, wy = self._world(x, y)
+        out: F64 = self.field.height(wx, wy) - self.oz
+        return out
+
+    def normal(self, x: F64, y: F64) -> F64:
+        """(m, 3) unit ground normals (frame axes) under frame points ``x, y``: central
+        differences of the heights, as :meth:`HeightField.normal`; level ground gives
+        ``(+-0, +-0, 1)`` exactly."""
+        wx, wy = self._world(x, y)
+        f = self.field
+        e = 0.5 * min(f.fine, f.cell)
+        k = len(wx)
+        z = f.height(  # the four neighbours in one call
+            np.concatenate([wx + e, wx - e, wx, wx]), np.concatenate([wy, wy, wy + e, wy - e])
+        )
+        gx = (z[:k] - z[k : 2 * k]) / (2.0 * e)
+        gy = (z[2 * k : 3 * k] - z[3 * k :]) / (2.0 * e)
+        length = np.sqrt(gx * gx + gy * gy + 1.0)
+        nx, ny = -gx / length, -gy / length
+        n = np.empty((len(wx), 3))
+        n[:, 0] = self.c * nx + self.s * ny
+        n[:, 1] = self.c * ny - self.s * nx
+        n[:, 2] = 1.0 / length
+        return n
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """The ground under one explosion: ``field`` (terrain ENU metres), and the explosion's level
+    frame on it: ``origin`` (terrain ENU metres) and ``heading_deg`` (Panda3D's: +y turned
+    towards -x), as a target's position and heading. The field is read as it is at each step."""
+
+    field: HeightField
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    heading_deg: float = 0.0
+    _view: TerrainView = _field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        h = math.radians(self.heading_deg)
+        ox, oy, oz = (float(v) for v in self.origin)
+        view = TerrainView(self.field, ox, oy, oz, math.cos(h), math.sin(h))
+        object.__setattr__(self, "_view", view)
+
+    def view(self) -> TerrainView:
+        return self._view
+
+
+def tilt_quaternion(pitch_deg: float, roll_deg: float) -> F64:
+    """(4,) the rotation of Panda3D's pitch (about +x) after its roll (about +y): a model tilted
+    in its level frame, as ``setHpr(heading, pitch, roll)`` places it (the heading is the frame's).
+    """
+    p, r = math.radians(pitch_deg) / 2.0, math.radians(roll_deg) / 2.0
+    qp = np.array([[math.cos(p), math.sin(p), 0.0, 0.0]])
+    qr = np.array([[math.cos(r), 0.0, math.sin(r), 0.0]])
+    out: F64 = qmul(qp, qr)[0]
+    return out
+
+
+@dataclass(frozen=True)
 class FragmentState:
     """One explosion's fragments in physical mode (structure of arrays, never changed in place).
 
@@ -129,12 +230,13 @@ class FragmentState:
     start_step : global step index of the detonation (``ceil(t0 * step_hz)``)
     step : steps taken since the detonation
     step_hz : the internal step rate the state was made with
-    ground_z : height of the ground plane
+    ground_z : height of the ground plane (with ``terrain``: the terrain's under the frame origin)
     centres, velocities, spins : (n, 3); spins in rad/s
     orientations : (n, 4) unit quaternions from the rest pose
     normals : (n, 3) rest normals
     free : (n,) polygons that broke free
     resting : (n,) polygons that no longer move (never-freed polygons rest from the start)
+    terrain : the ground, when it is a height field rather than the plane ``ground_z``
     """
 
     start_step: int
@@ -149,6 +251,12 @@ class FragmentState:
     free: B
     resting: B
     spin_steps: F64
+    terrain: Terrain | None = None
+
+    @property
+    def ground(self) -> TerrainView | float:
+        """What :func:`flight_step` takes as the ground of these fragments."""
+        return self.ground_z if self.terrain is None else self.terrain.view()
 
     @property
     def time(self) -> float:
@@ -189,18 +297,36 @@ def detonate(
     params: PhysicalParams | None = None,
     ground_z: float | None = None,
     time: float = 0.0,
+    *,
+    terrain: Terrain | HeightField | None = None,
+    tilt_deg: tuple[float, float] = (0.0, 0.0),
 ) -> FragmentState:
     """The fragments' state at the detonation at simulation time ``time``.
 
     ``ground_z`` defaults to the model's lowest point (a model standing on the ground).
+    ``terrain`` makes the ground a height field instead (a bare field: the frame is the
+    field's own); ``impact`` and the fragments are then in the terrain's level frame.
+    ``tilt_deg`` (pitch, roll; Panda3D's) tilts the model in that frame, as a vehicle on a slope:
+    its fragments start turned by :func:`tilt_quaternion`.
     """
     p = params or PhysicalParams()
     impact = np.asarray(impact, dtype=np.float64).reshape(1, 3)
+    rest_normals = form.normals()
     centres = form.centroids()
-    normals = form.normals()
+    normals = rest_normals
     n = len(centres)
+    orientations = identity(n)
+    if tilt_deg != (0.0, 0.0):
+        qt = np.broadcast_to(tilt_quaternion(*tilt_deg), (n, 4))
+        centres, normals = rotate(qt, centres), rotate(qt, rest_normals)
+        orientations = np.array(qt)
+    if isinstance(terrain, HeightField):
+        terrain = Terrain(terrain)
     if ground_z is None:
-        ground_z = float(form.bounds()[0][2]) if n else 0.0
+        if terrain is not None:
+            ground_z = float(terrain.view().height(np.zeros(1), np.zeros(1))[0])
+        else:
+            ground_z = float(_lowest(form, centres, orientations)) if n else 0.0
     offset = centres - impact
     r = np.sqrt(dot3(offset, offset))
     w13 = cube_root(p.charge_kg)
@@ -230,12 +356,26 @@ def detonate(
         centres=centres,
         velocities=velocities,
         spins=spins,
-        orientations=identity(n),
-        normals=normals,
+        orientations=orientations,
+        normals=rest_normals,
         free=free,
         resting=~free,
         spin_steps=small_rotation(spins * (0.5 / p.step_hz)),
+        terrain=terrain,
     )
+
+
+@dataclass(frozen=True)
+class _At:
+    centres: F64
+    orientations: F64
+
+
+def _lowest(form: ExplodableForm, centres: F64, orientations: F64) -> float:
+    """The lowest corner of the model in its pose (its bounds' when at rest)."""
+    if not orientations[:, 1:].any():
+        return float(form.bounds()[0][2])
+    return float(all_vertices(form, _At(centres, orientations))[:, 2].min())
 
 
 def _radii(form: ExplodableForm) -> F64:
@@ -260,7 +400,7 @@ def flight_step(
     spin_steps: F64,
     q: F64,
     normals: F64,
-    ground: F64 | float,
+    ground: F64 | float | TerrainView,
     expired: B | bool,
 ) -> tuple[F64, F64, F64, F64, F64, B]:
     """One internal step ``1 / step_hz`` of fragments in flight: drag, gravity, tumbling, ground
@@ -277,7 +417,9 @@ def flight_step(
     spin_steps : (m, 4) the per-step rotation quaternions belonging to ``spins``
     q : (m, 4) orientations from the rest pose
     normals : (m, 3) rest normals (to lie a fragment flat when it stops)
-    ground : the ground height, one for all or (m,) per fragment
+    ground : the ground height, one for all or (m,) per fragment; or a :class:`TerrainView`
+        of the fragments: the height under each where it is after the step, and the normal
+        it bounces about and lies down on
     expired : whether the lifetime ends with this step, one for all or (m,) per fragment; an
         expired fragment lies down on the ground below where it is
 
@@ -295,15 +437,26 @@ def flight_step(
     v[:, 2] -= p.gravity * h
     x = x + v * h
     q = qmul(spin_steps, q)
-    ground_arr = np.broadcast_to(np.asarray(ground, dtype=np.float64), (len(x),))
+    terrain = ground if isinstance(ground, TerrainView) else None
+    if terrain is None:
+        ground_arr = np.broadcast_to(np.asarray(ground, dtype=np.float64), (len(x),))
+    else:
+        ground_arr = terrain.height(x[:, 0], x[:, 1])
     on_ground = x[:, 2] < ground_arr
     stop = np.zeros(len(x), dtype=bool)
+    up = None if terrain is None else np.empty((len(x), 3))  # ground normals where needed
     if on_ground.any():
         g = on_ground
         x[g, 2] = ground_arr[g]
-        vz = v[g, 2]
-        v[g, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
-        v[g, 0:2] *= 1.0 - p.ground_friction
+        if terrain is None:
+            vz = v[g, 2]
+            v[g, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
+            v[g, 0:2] *= 1.0 - p.ground_friction
+        else:
+            assert up is not None
+            gi = np.flatnonzero(g)
+            up[gi] = terrain.take(gi).normal(x[gi, 0], x[gi, 1])
+            v[gi] = _bounce(p, v[gi], up[gi])
         spins = spins.copy()
         spins[g] *= 0.5
         spin_steps = spin_steps.copy()
@@ -312,7 +465,15 @@ def flight_step(
         stop[g] = np.sqrt(dot3(vg, vg)) < p.rest_speed
     stop |= np.broadcast_to(np.asarray(expired), (len(x),))  # the end: all is rubble
     if stop.any():
-        q[stop] = _lie_flat(q[stop], normals[stop])
+        if terrain is None:
+            q[stop] = _lie_flat(q[stop], normals[stop])
+        else:
+            assert up is not None
+            ni = np.flatnonzero(stop & ~on_ground)  # expired in the air: the ground below
+            if ni.size:
+                up[ni] = terrain.take(ni).normal(x[ni, 0], x[ni, 1])
+            si = np.flatnonzero(stop)
+            q[si] = _lie_flat(q[si], normals[si], up[si])
         x[stop, 2] = ground_arr[stop] + p.rest_height
         v[stop] = 0.0
         spins = spins.copy()
@@ -322,6 +483,27 @@ def flight_step(
     return x, v, spins, spin_steps, qnormalise(q), stop
 
 
+def _level(n: F64) -> B:
+    """Which normals are straight up: where the plane's arithmetic applies as it is."""
+    out: B = (n[:, 0] == 0.0) & (n[:, 1] == 0.0)
+    return out
+
+
+def _bounce(p: PhysicalParams, v: F64, n: F64) -> F64:
+    """Velocities ``v`` (k, 3) after a ground contact on ground of normals ``n``: the share
+    along the normal reflected with ``restitution`` when it goes into the ground, the share
+    along the ground losing ``ground_friction``; on level ground the plane's very bits."""
+    keep = 1.0 - p.ground_friction
+    vz = v[:, 2]
+    plane = v * keep
+    plane[:, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
+    vn = dot3(v, n)
+    out = (v - vn[:, None] * n) * keep
+    out += np.where(vn < 0.0, -p.restitution * vn, vn)[:, None] * n
+    result: F64 = np.where(_level(n)[:, None], plane, out)
+    return result
+
+
 def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
     """Advance by one internal step ``1 / step_hz`` (pure: returns a new state)."""
     p = params
@@ -329,6 +511,7 @@ def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
     if idx.size == 0:
         return replace(state, step=state.step + 1)
     expired = state.step + 1 >= p.lifetime * p.step_hz
+    ground = state.ground
     if idx.size == len(state.resting):  # all in flight: no gathering and scattering
         x, v, w, dq, q, stop = flight_step(
             p,
@@ -338,7 +521,7 @@ def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
             state.spin_steps,
             state.orientations,
             state.normals,
-            state.ground_z,
+            ground,
             expired,
         )
         return replace(
@@ -359,7 +542,7 @@ def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
         state.spin_steps[idx],
         state.orientations[idx],
         state.normals[idx],
-        state.ground_z,
+        ground,
         expired,
     )
     centres, velocities = state.centres.copy(), state.velocities.copy()
@@ -379,11 +562,18 @@ def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
     )
 
 
-def _lie_flat(q: F64, rest_normals: F64) -> F64:
-    """Turn each fragment the shortest way so its face lies on the ground (normal to +z or -z)."""
+def _lie_flat(q: F64, rest_normals: F64, up: F64 | None = None) -> F64:
+    """Turn each fragment the shortest way so its face lies on the ground (normal to +z or -z;
+    to the ground normals ``up``, or against them, where those are given and not level)."""
     n = rotate(q, rest_normals)
     target = np.zeros_like(n)
     target[:, 2] = np.where(n[:, 2] < 0.0, -1.0, 1.0)
+    if up is not None:
+        sloped = ~_level(up)
+        if sloped.any():
+            u = up[sloped]
+            side = np.where(dot3(n[sloped], u) < 0.0, -1.0, 1.0)
+            target[sloped] = u * side[:, None]
     return qmul(align(n, target), q)
 
 
@@ -416,6 +606,8 @@ __all__ = [
     "EventId",
     "FragmentState",
     "PhysicalParams",
+    "Terrain",
+    "TerrainView",
     "advance",
     "advance_to",
     "detonate",
@@ -423,5 +615,6 @@ __all__ = [
     "rubble",
     "step",
     "step_index",
+    "tilt_quaternion",
     "uniforms",
 ]

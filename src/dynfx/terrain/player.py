@@ -23,6 +23,7 @@ terrain manager's simulation address (its own entry, which the terrain manager a
 
 from __future__ import annotations
 
+import math
 import random
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -59,11 +60,15 @@ from dynfx.terrain.heightfield import HeightField
 from dynfx.terrain.intervals import IntervalSet
 from dynfx.terrain.matrix import HostKey, HostMatrix
 from dynfx.terrain.missile import (
+    CLEARANCE_M,
+    FLIGHT_STEP_S,
     Flight,
     detonation_pdu,
     fire_pdu,
+    first_impact,
     launcher_position,
     launcher_state_pdu,
+    meet_ground,
     missile_state_pdu,
     plan_flight,
 )
@@ -99,6 +104,9 @@ class PlayerConfig:
     # the gunner: aim(rng, launcher, shot) -> (target point or None, target entity ID or None);
     # shot counts from 0. A target entity makes the Detonation an entity impact on it.
     aim: Callable[[random.Random, Vec3, int], tuple[Vec3 | None, EntityId | None]] | None = None
+    # over a ground: metres the arcs pass over the ground under their straight line (None: no
+    # loft, the plain arc for the speed, which a ridge in the way stops)
+    clearance: float | None = CLEARANCE_M
 
 
 @dataclass
@@ -143,9 +151,10 @@ class Player(EngineBase):
         self.tm_addr: Addr | None = config.terrain_manager_addr
         self.entities = EntityTable()
         self.rng = random.Random(config.seed * 7919 + config.site * 65536 + config.host)
-        self.launcher: Vec3 = launcher_position(config.site, config.host)
+        self.launcher: Vec3 = launcher_position(config.site, config.host, ground=self.ground)
         self.firing = config.auto_fire
         self.flight: Flight | None = None
+        self._checked = 0.0  # flight time up to which the flight's path was checked live
         self.fired = 0
         self.detonations: list[Vec3] = []
         self.last_reconciled: float | None = None
@@ -343,11 +352,22 @@ class Player(EngineBase):
         self.fired += 1
         self._event_no += 1
         f = plan_flight(
-            self.rng, self.launcher, now, 1 + self.fired, self._event_no, self.config.speed, target
+            self.rng,
+            self.launcher,
+            now,
+            1 + self.fired,
+            self._event_no,
+            self.config.speed,
+            target,
+            ground=self.ground,
+            clearance=self.config.clearance,
         )
+        if self.ground is not None:
+            f = meet_ground(f, self.ground)  # a ridge in the way ends it there
         if entity is not None:
             f = replace(f, target_entity=entity)
         self.flight = f
+        self._checked = 0.0
         self.send(self.encode(fire_pdu(f, self.address, self.frame)), "fire")
         self._missile_state(now)
         self.emit(Launched(f.number, f.target))
@@ -361,14 +381,33 @@ class Player(EngineBase):
         self.send(self.encode(es), "entity_state")
         self._es_at = None if deactivated else now + self.config.es_interval
 
+    def _check_ground(self, now: float) -> None:
+        """Check the path flown since the last check (whole chords of the flight's grid) against
+        the ground as it is now -- a crater may have changed it since the launch: the flight
+        ends at the first hit, which makes it due now."""
+        f, ground = self.flight, self.ground
+        if f is None or ground is None:
+            return
+        flown = now - f.launched
+        until = (
+            f.duration if flown >= f.duration else math.floor(flown / FLIGHT_STEP_S) * FLIGHT_STEP_S
+        )
+        if until <= self._checked:
+            return
+        hit = first_impact(f, ground, self._checked, until)
+        if hit is None:
+            self._checked = until
+        else:
+            self.flight = replace(f, duration=hit[0], impact=hit[1])
+
     def _detonate(self, now: float) -> None:
         f = self.flight
         assert f is not None
         det = detonation_pdu(f, self.address, self.frame)
         self._missile_state(f.lands, deactivated=True)
         self.send(self.encode(det), "detonation")
-        self.detonations.append(f.target)
-        self.emit(Detonated(f.number, f.target))
+        self.detonations.append(f.point)
+        self.emit(Detonated(f.number, f.point))
         self.flight = None
         if self.firing:
             self._fire_at = max(now, f.launched + self.config.fire_interval)
@@ -441,6 +480,8 @@ class Player(EngineBase):
             self._heartbeat(now)
         if self._repair_at is not None and now >= self._repair_at:
             self._repair(now)
+        if self.flight is not None:
+            self._check_ground(now)
         if self.flight is not None and now >= self.flight.lands:
             self._detonate(now)
         if self.flight is not None and self._es_at is not None and now >= self._es_at:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable
+import math
+from collections.abc import Callable, Hashable
+
+import pytest
 
 from dynfx.clouds.atmosphere import StratusLayer
 from dynfx.viewer.director import (
@@ -193,3 +196,69 @@ def test_clouds_after_constant() -> None:
     run.until(CLOUDS_AFTER_S + 1.0)
     (t, frame, caption), *_ = run.shots()
     assert caption == CLOUDS and t > CLOUDS_AFTER_S and frame >= 1
+
+
+# ----- over real ground --------------------------------------------------------------------------
+
+
+def hill(x: float, y: float) -> float:
+    """A 400 m hill between the overview's eye and the centre, and a slope rising to the north."""
+    return 400.0 * math.exp(-(((x - 4100.0) ** 2 + (y - 3400.0) ** 2) / 600.0**2)) + 0.02 * y
+
+
+def sees(eye: Vec3, target: Vec3, ground: Callable[[float, float], float]) -> bool:
+    """Whether the line from ``eye`` to just above ``target`` passes above the ground."""
+    for k in range(1, 200):
+        t = k / 200
+        p = [eye[i] + (target[i] - eye[i]) * t for i in range(3)]
+        if p[2] < ground(p[0], p[1]) - 1e-6:
+            return False
+    return True
+
+
+def pitch_to(eye: Vec3, p: Vec3) -> float:
+    return math.degrees(math.atan2(p[2] - eye[2], math.hypot(p[0] - eye[0], p[1] - eye[1])))
+
+
+def test_without_ground_the_box_only_scales_the_overview() -> None:
+    assert overview(CENTRE, (0.0, 0.0, 10_000.0, 10_000.0)) == overview(CENTRE)
+    big = overview((10_000.0, 10_000.0), (0.0, 0.0, 20_000.0, 20_000.0))
+    assert big.pos == (10_000.0 - 3600.0, 10_000.0 - 6400.0, 520.0)
+    # an eye that would stand outside the box is brought back to its edge
+    corner = overview((500.0, 500.0), (0.0, 0.0, 10_000.0, 10_000.0))
+    assert corner.pos[:2] == (0.0, 0.0)
+
+
+def test_over_a_hill_the_overview_rises_to_see_the_centre_and_keeps_it_in_the_picture() -> None:
+    box = (0.0, 0.0, 10_000.0, 10_000.0)
+    flat = overview(CENTRE)
+    shot = overview(CENTRE, box, hill)
+    centre = (*CENTRE, hill(*CENTRE) + 20.0)
+    assert shot.pos[:2] == flat.pos[:2]
+    assert shot.pos[2] >= hill(*shot.pos[:2]) + 260.0
+    assert sees(shot.pos, centre, hill)
+    # the centre sits as far below the view's axis as over the flat world
+    flat_offset = pitch_to(flat.pos, flat.look) - pitch_to(flat.pos, (*CENTRE, 0.0))
+    offset = pitch_to(shot.pos, shot.look) - pitch_to(shot.pos, (*CENTRE, hill(*CENTRE)))
+    assert offset == pytest.approx(flat_offset, abs=0.01)
+
+
+def test_close_looks_over_ground_keep_the_eye_above_it_and_in_sight_of_the_crater() -> None:
+    crater = (4100.0, 3460.0, 0.0)  # on the hill's north slope; the record's z is stale
+    look = close_look(crater, 60.0, 25.0, 30.0, hill)
+    assert look.look[2] == pytest.approx(hill(4100.0, 3460.0) + 7.5)
+    assert look.pos[2] >= hill(*look.pos[:2]) + 10.0
+    assert sees(look.pos, look.look, hill)
+    assert close_look(crater, 60.0, 25.0, 30.0) == close_look(crater, 60.0, 25.0, 30.0, None)
+
+
+def test_the_director_frames_its_shots_over_the_ground() -> None:
+    d = Director(CENTRE, stratus_climb_at=1.0, box=(0.0, 0.0, 10_000.0, 10_000.0), ground=hill)
+    assert d.home == overview(CENTRE, d.box, hill)
+    run = Run(d, start=0.5)
+    run.craters[("tm", 1)] = (4100.0, 3460.0, 0.0)
+    run.until(12.0)
+    eyes = [c.eye for _, _, c in run.cues if c.eye is not None]
+    assert eyes, "the director moved the eye"
+    for eye in eyes:
+        assert eye.pos[2] > hill(eye.pos[0], eye.pos[1])

@@ -238,8 +238,9 @@ def run_engine(
             from dynfx.viewer.grid import GridTool
             from dynfx.viewer.shell import options_from_args, run_tool
 
+            world = getattr(args, "world", None)
             run_tool(
-                GridTool(engine, pump, title=title, duration=args.duration, stop=stop),
+                GridTool(engine, pump, title=title, duration=args.duration, stop=stop, world=world),
                 options_from_args(args),
             )
     except KeyboardInterrupt:

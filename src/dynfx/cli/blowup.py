@@ -47,10 +47,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="PATH.npz",
         help="write every fragment's corner positions at the end (NumPy .npz)",
     )
+    from dynfx.cli._common import FLAT, add_world_arguments
+
+    add_world_arguments(parser, default=FLAT)
     add_viewer_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    from dynfx.cli._common import world_from_args
     from dynfx.viewer.shell import options_from_args
 
     positions = args.positions or []
@@ -61,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(
             f"-p X Y Z and -f MODEL come in pairs: got {len(positions)} positions and {len(models)} models"
         )
+    world = world_from_args(args)  # -p X Y: on this ground, Z above it (flat: Z is the height)
     options = options_from_args(args)
     from dynfx.viewer.blowup import BlowupTool
     from dynfx.viewer.models import load_explodable
@@ -73,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         (m, load_explodable(m, on_warning=warn, keep_quads=not args.triangles), (p[0], p[1], p[2]))
         for m, p in zip(models, positions, strict=True)
     ]
-    tool = BlowupTool(loaded, motion=args.motion, dump_fragments=args.dump_fragments)
+    tool = BlowupTool(loaded, motion=args.motion, dump_fragments=args.dump_fragments, world=world)
     status = run_tool(tool, options)
     for event in tool.events:
         print(f"blowup: {event}")

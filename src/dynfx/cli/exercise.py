@@ -13,6 +13,7 @@ from dynfx.errors import UserError
 
 if TYPE_CHECKING:
     from dynfx.clouds.cloudfile import CloudDesign
+    from dynfx.exercise.plan import ExercisePlan
     from dynfx.winds.scenario import Scenario
 
 HELP = "run the networked battlefield: a terrain manager, N players and the 3D view; write a report"
@@ -26,6 +27,16 @@ def _fraction(text: str) -> float:
     if not 0.0 <= v < 1.0:
         raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1), got {v}")
     return v
+
+
+def _partition(text: str) -> tuple[str, float, float]:
+    try:
+        name, start, seconds = text.rsplit(":", 2)
+        return name, float(start), float(seconds)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected HOST:START:SECONDS such as player-2:10:5, got {text!r}"
+        ) from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -89,6 +100,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--reorder", type=_fraction, default=0.0, help="fraction of datagrams held back (reordered)"
     )
     parser.add_argument(
+        "--partition",
+        type=_partition,
+        metavar="HOST:START:SECONDS",
+        help="cut one host (terrain-manager, player-N, view) off both ways from START for SECONDS",
+    )
+    parser.add_argument(
+        "--kill-manager-at",
+        type=float,
+        metavar="S",
+        help="SIGKILL the terrain manager at S seconds and restart it from its recorder",
+    )
+    parser.add_argument(
+        "--restart-player-at",
+        type=float,
+        metavar="S",
+        help="SIGKILL player-1 at S seconds and start it afresh with an empty terrain",
+    )
+    parser.add_argument(
         "--transport",
         choices=("unicast",),
         default="unicast",
@@ -140,6 +169,16 @@ def run(args: argparse.Namespace) -> int:
             f"--late-join must be 0..{args.duration + args.settle:g} seconds (before the "
             f"exercise ends), got {args.late_join:g}"
         )
+    for flag, at in (
+        ("--kill-manager-at", args.kill_manager_at),
+        ("--restart-player-at", args.restart_player_at),
+        ("--partition", None if args.partition is None else max(args.partition[1], 1e-9)),
+    ):
+        if at is not None and not 0 < at < args.duration + args.settle:
+            raise UserError(
+                f"{flag} must be 0..{args.duration + args.settle:g} seconds (before the exercise "
+                f"settles), got {at:g}"
+            )
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: is a file, expected a folder")
     world = world_from_args(args)
@@ -160,6 +199,9 @@ def run(args: argparse.Namespace) -> int:
         loss=args.loss,
         duplication=args.duplication,
         reorder=args.reorder,
+        partition=args.partition,
+        kill_manager_at=args.kill_manager_at,
+        restart_player_at=args.restart_player_at,
         cloud_file=str(args.cloud_file) if args.cloud_file else None,
         wind_file=str(args.wind) if args.wind else None,
         targets=tuple(
@@ -195,6 +237,9 @@ def run(args: argparse.Namespace) -> int:
         f"{len(plan.targets)} targets, {plan.duration_s:.0f} s + {args.settle:.0f} s settle, "
         f"loss {plan.loss:.0%}, out {out}"
     )
+    faults = _faults(plan)
+    if faults:
+        say("faults: " + ", ".join(faults))
     g = world.ground
     say(
         f"terrain {world.source}: {(x1 - x0) / 1000:.1f} x {(y1 - y0) / 1000:.1f} km at "
@@ -219,6 +264,7 @@ def run(args: argparse.Namespace) -> int:
                 out / "screenshots",
                 stratus_climb_at=0.8 * plan.duration_s,
                 progress=say,
+                world=ex.host.world,
             )
             options = replace(
                 options_from_args(args), finish_frames=True
@@ -232,6 +278,18 @@ def run(args: argparse.Namespace) -> int:
     verdict = doc["verdict"]
     for check, ok in verdict.items():
         say(f"{'ok  ' if ok else 'FAIL'} {check}")
+    conv = doc.get("convergence", {})
+    if conv.get("converged"):
+        say(
+            f"converged {conv['waited_past_settle_s']:.1f} s after the settle time; every host "
+            f"held the last change within {conv['worst_after_last_change_s']:.2f} s"
+        )
+    for name, diff in doc["terrain"].get("differences", {}).items():
+        parts = [f"{len(v)} {k}" for k, v in diff.items() if v]
+        say(f"{name} differs from the terrain manager: " + ", ".join(parts or ["?"]))
+    late = doc.get("late_joiner", {})
+    if late.get("reconciliation_time_s") is not None:
+        say(f"late joiner caught up in {late['reconciliation_time_s']:.2f} s")
     t = doc["traffic"]
     say(
         f"{t['pdus']} PDUs, {t['bytes_on_wire']} bytes on the wire = "
@@ -239,6 +297,20 @@ def run(args: argparse.Namespace) -> int:
     )
     say(f"report: {(out / 'report.html').resolve()}")
     return 0 if all(verdict.values()) else 1
+
+
+def _faults(plan: ExercisePlan) -> list[str]:
+    out = []
+    if plan.duplication or plan.reorder:
+        out.append(f"duplication {plan.duplication:.0%}, reordering {plan.reorder:.0%}")
+    if plan.partition is not None:
+        name, start, seconds = plan.partition
+        out.append(f"{name} cut off at {start:g} s for {seconds:g} s")
+    if plan.kill_manager_at is not None:
+        out.append(f"terrain manager killed at {plan.kill_manager_at:g} s")
+    if plan.restart_player_at is not None:
+        out.append(f"player-1 restarted at {plan.restart_player_at:g} s")
+    return out
 
 
 def default_cloud() -> CloudDesign:

@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_common(args)
     check_simulation_address(args)
-    world = world_from_args(args)  # a bad DEM fails here, before any socket or database
+    world = args.world = world_from_args(args)  # a bad DEM fails here, before a socket or file
     if not args.fire_interval > 0:
         raise UserError(f"--fire-interval must be > 0 seconds, got {args.fire_interval}")
     if not args.reconcile_interval > 0:

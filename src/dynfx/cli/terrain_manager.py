@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,48 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_transport_arguments(parser)
     add_world_arguments(parser)
     add_grid_view_arguments(parser)
+    # dynfx exercise's faults where the terrain manager receives, and its status file (hidden)
+    hidden = argparse.SUPPRESS
+    parser.add_argument("--loss", type=float, default=0.0, help=hidden)
+    parser.add_argument("--duplication", type=float, default=0.0, help=hidden)
+    parser.add_argument("--reorder", type=float, default=0.0, help=hidden)
+    parser.add_argument("--fault-seed", type=int, default=0, help=hidden)
+    parser.add_argument("--partition", metavar="START:SECONDS", help=hidden)
+    parser.add_argument("--status", type=Path, metavar="PATH", help=hidden)
+
+
+def _faults(args: argparse.Namespace) -> tuple[Any, tuple[float, float] | None]:
+    """The receive-side fault spec and the partition window (seconds since the exercise's start)
+    of the hidden fault options; a bad one is one UserError line."""
+    from dynfx.errors import UserError
+    from dynfx.exercise.plan import REORDER_DELAY_S
+    from dynfx.netsim.faults import FaultSpec
+
+    for flag in ("loss", "duplication", "reorder"):
+        v = getattr(args, flag)
+        if not 0.0 <= v < 1.0:
+            raise UserError(f"--{flag} must be a fraction in [0, 1), got {v:g}")
+    spec = FaultSpec(
+        loss=args.loss,
+        duplicate=args.duplication,
+        reorder=args.reorder,
+        reorder_delay=REORDER_DELAY_S,
+        seed=args.fault_seed,
+    )
+    window = None
+    if args.partition is not None:
+        try:
+            start, seconds = (float(v) for v in args.partition.split(":"))
+        except ValueError:
+            raise UserError(
+                f"--partition {args.partition!r}: expected START:SECONDS such as 10:5"
+            ) from None
+        if not (start >= 0 and seconds > 0):
+            raise UserError(f"--partition {args.partition}: START >= 0 and SECONDS > 0")
+        window = (start, start + seconds)
+    if args.status is not None and not args.status.parent.is_dir():
+        raise UserError(f"--status {args.status}: folder {args.status.parent} does not exist")
+    return spec, window
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,7 +87,10 @@ def run(args: argparse.Namespace) -> int:
         world_from_args,
     )
     from dynfx.errors import UserError
+    from dynfx.exercise.convergence import StatusReporter, StatusTracker
+    from dynfx.net.faulty import FaultyTransport
     from dynfx.net.udp import UdpTransport
+    from dynfx.netsim.faults import FaultInjector
     from dynfx.terrain.damage import DamageTable
     from dynfx.terrain.hostfile import read_host_file
     from dynfx.terrain.manager import ManagerConfig, TerrainManager
@@ -52,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
 
     check_common(args)
     check_simulation_address(args)
-    world = world_from_args(args)  # a bad DEM fails here, before any socket or database
+    spec, window = _faults(args)
+    world = args.world = world_from_args(args)  # a bad DEM fails here, before a socket or file
     hosts, host_peers = read_host_file(args.hosts) if args.hosts else ([], [])
     tcfg = transport_from_args(args, host_peers)
     damage = DamageTable.load(args.damage) if args.damage else None
@@ -66,12 +113,22 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         point_objects=args.point_objects,
     )
-    transport = UdpTransport(tcfg)  # a port in use fails here, before the database is touched
+    udp = UdpTransport(tcfg)  # a port in use fails here, before the database is touched
     try:
         recorder = Recorder(args.db) if args.db else None
     except UserError:
-        transport.close()
+        udp.close()
         raise
+    # the exercise's start on the wall clock (its status times and the partition count from it)
+    t0 = float(os.environ.get("DYNFX_EXERCISE_T0", time.time()))
+
+    def since_start() -> float:
+        return time.time() - t0
+
+    transport: Any = udp
+    if not spec.clean or window is not None:
+        cut = None if window is None else (lambda: window[0] <= since_start() < window[1])
+        transport = FaultyTransport(udp, FaultInjector(spec), time.monotonic, cut=cut)
     engine = TerrainManager(
         config,
         wall=time.time,
@@ -80,6 +137,14 @@ def run(args: argparse.Namespace) -> int:
         frame=world.frame,
         ground=world.ground,
     )
+
+    driven: Any = engine
+    tracker = None
+    if args.status is not None:  # a restart that loaded records counts as a change
+        tracker = StatusTracker(
+            "terrain-manager", engine.matrix, since_start, changed_at_start=True, pid=os.getpid()
+        )
+        driven = StatusReporter(engine, tracker, args.status)
 
     def summary() -> dict[str, Any]:
         return {
@@ -92,6 +157,8 @@ def run(args: argparse.Namespace) -> int:
             "heightfield_digest": world.ground.digest(),
             "world": world.to_json(),
             "stats": engine.stats.to_json(),
+            "faults": transport.fault_counts() if isinstance(transport, FaultyTransport) else {},
+            "last_change_s": None if tracker is None else tracker.last_change,
         }
 
-    return run_engine(engine, transport, args, title="Terrain Manager", summary=summary)
+    return run_engine(driven, transport, args, title="Terrain Manager", summary=summary)

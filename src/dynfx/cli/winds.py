@@ -114,8 +114,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="PATH.csv",
         help="write step,time,cloud,x,y,z,vx,vy,vz,cell per cloud per step",
     )
+    from dynfx.cli._common import FLAT, add_world_arguments
     from dynfx.viewer.shell import add_viewer_arguments
 
+    add_world_arguments(parser, default=FLAT)
     add_viewer_arguments(parser)
 
 
@@ -178,10 +180,13 @@ def _headless(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    from dynfx.cli._common import world_from_args
+
+    world = world_from_args(args)  # clouds keep their heights above sea level over any ground
     if args.headless:
         return _headless(args)
     from dynfx.viewer.shell import options_from_args, run_tool
     from dynfx.viewer.winds import WindsTool
 
     design, sc = build_scenario(args)
-    return run_tool(WindsTool(design, sc), options_from_args(args))
+    return run_tool(WindsTool(design, sc, world=world), options_from_args(args))

@@ -2,7 +2,10 @@
 
 It draws what one passive exercise host holds — nothing of the simulation lives on scene nodes:
 
-- the terrain database's ground with a 1 km grid;
+- the exercise's ground (:class:`dynfx.viewer.terrain_node.TerrainNode`: lit, coloured by
+  elevation and slope, the sea at its datum, a 1 km grid drawn into it), the height field the
+  host's craters deform when its engine keeps one (each crater a hole cut into it, re-drawn chunk
+  by chunk), else the world's; the thesis's flat 10 km world without either;
 - clouds of the cloud file drifting in the wind field (the winds package's population and step) and
   the stratus layer, with fog from the layered atmosphere for the eye's altitude;
 - missiles: other hosts' entities from their Entity State PDUs, dead-reckoned between updates;
@@ -43,20 +46,37 @@ from dynfx.clouds.cloudfile import CloudDesign
 from dynfx.dis.enums import EntityKind, ObjectType
 from dynfx.exercise.blasts import TargetExplosions
 from dynfx.exercise.plan import ExercisePlan
-from dynfx.terrain.frame import WORLD_SIZE
+from dynfx.terrain.craters import crater_shape
 from dynfx.terrain.matrix import Record
 from dynfx.terrain.player import Player
+from dynfx.terrain.world import World
 from dynfx.viewer.director import Cue, Director, Scene, Shot, toggle_stratus
 from dynfx.viewer.eye import EyeState, MouseEye
 from dynfx.viewer.fragments import FragmentNode
-from dynfx.viewer.scene import flat_background
 from dynfx.viewer.shell import Tool, ViewerApp
+from dynfx.viewer.terrain_node import view_ground
 from dynfx.winds.population import CloudState, puff_positions, step
 from dynfx.winds.scenario import Scenario
 
 Vec3 = tuple[float, float, float]
 EntityId = tuple[int, int, int]  # site, application, entity
 ObjectKey = tuple[tuple[int, int], int]  # a destructible entity: (owner site, host), object ID
+
+SUN_COLOR = (0.9, 0.88, 0.8)
+SUN_HPR = (35.0, -55.0, 0.0)
+AMBIENT = (0.45, 0.45, 0.5)
+GRID_COLOR = (0.25, 0.3, 0.18)
+
+
+def unlit(colour: tuple[float, float, float]) -> tuple[float, float, float]:
+    """The colour that level ground must have to look ``colour`` under this view's sun and
+    ambient light (the flat world looks as it did when its ground was drawn unlit)."""
+    up = math.sin(math.radians(-SUN_HPR[1]))
+    return (
+        colour[0] / (AMBIENT[0] + SUN_COLOR[0] * up),
+        colour[1] / (AMBIENT[1] + SUN_COLOR[1] * up),
+        colour[2] / (AMBIENT[2] + SUN_COLOR[2] * up),
+    )
 
 
 class ViewedHost(Protocol):
@@ -101,9 +121,15 @@ class BattlefieldTool(Tool):
         shots_dir: Path,
         stratus_climb_at: float | None,
         progress: Callable[[str], None] | None = None,
+        world: World | None = None,
     ) -> None:
+        """``world``: the exercise's world (its box frames the view; its ground is drawn when the
+        host's engine keeps none). None: the thesis's flat 10 km world."""
         self.runtime = runtime
         self.host = runtime.host
+        self.world = world
+        self.ground = view_ground(self.host.engine.ground, world)
+        x0, y0, x1, y1 = self.ground.box
         self.design = design
         self.atmosphere: Atmosphere = design.atmosphere
         self.params = scenario.params
@@ -121,12 +147,17 @@ class BattlefieldTool(Tool):
                 sum(t.position[1] for t in targets) / len(targets),
             )
             if targets
-            else (WORLD_SIZE / 2, WORLD_SIZE / 2)
+            else ((x0 + x1) / 2, (y0 + y1) / 2)
         )
-        self.director = Director(self.centre, stratus_climb_at)
+        self.director = Director(
+            self.centre,
+            stratus_climb_at,
+            box=self.ground.box,
+            ground=None if self.ground.flat else self.ground.height,
+        )
         self.home = self.director.home
         self.eye = MouseEye(EyeState(pos=self.home.pos, heading=0.0, pitch=-10.0))
-        self._crater_nodes: dict[ObjectKey, Any] = {}
+        self._crater_nodes: dict[ObjectKey, Any] = {}  # None: a crater cut into the ground
         self._missiles: dict[EntityId, Any] = {}
         self._fragments: dict[EntityId, FragmentNode] = {}
         self._last_wall = 0.0
@@ -147,16 +178,16 @@ class BattlefieldTool(Tool):
         app.base.camLens.setNearFar(1.0, 60_000.0)
         app.base.camLens.setFov(60.0)
         sun = DirectionalLight("sun")
-        sun.setColor((0.9, 0.88, 0.8, 1))
+        sun.setColor((*SUN_COLOR, 1))
         sun_np = app.render.attachNewNode(sun)
-        sun_np.setHpr(35, -55, 0)
+        sun_np.setHpr(*SUN_HPR)
         amb = AmbientLight("ambient")
-        amb.setColor((0.45, 0.45, 0.5, 1))
+        amb.setColor((*AMBIENT, 1))
         self.lit = app.render.attachNewNode("lit")
         self.lit.setLight(sun_np)
         self.lit.setLight(app.render.attachNewNode(amb))
-        # the ground is the stratus node's: its shader fogs per fragment, as the layer closes in
-        self.stratus = StratusNode(app.render, self.atmosphere, ground=True)
+        # the terrain's shader fogs per fragment, as the stratus sheets' does, as the layer closes in
+        self.stratus = StratusNode(app.render, self.atmosphere, ground=False)
         self._ground(app)
         self._targets(app)
         self.puffs = PuffField(
@@ -167,17 +198,16 @@ class BattlefieldTool(Tool):
         self._place_eye(self.home)
 
     def _ground(self, app: ViewerApp) -> None:
-        from panda3d.core import LineSegs
+        from dynfx.viewer.terrain_node import TerrainNode
 
-        segs = LineSegs("grid")
-        segs.setThickness(1.0)
-        segs.setColor(0.25, 0.3, 0.18, 1.0)
-        for i in range(0, int(WORLD_SIZE) + 1, 1000):
-            segs.moveTo(i, 0, 0.2)
-            segs.drawTo(i, WORLD_SIZE, 0.2)
-            segs.moveTo(0, i, 0.2)
-            segs.drawTo(WORLD_SIZE, i, 0.2)
-        flat_background(app.render.attachNewNode(segs.create()), 1)
+        g = self.ground
+        land = unlit(self.atmosphere.ground_color)
+        self.terrain = TerrainNode(
+            self.lit,
+            g.field,
+            flat_colour=land if g.flat else None,
+            grid_color=(*GRID_COLOR, 0.8 if g.flat else 0.3),
+        )
 
     def _targets(self, app: ViewerApp) -> None:
         from dynfx.viewer.models import load_node
@@ -296,6 +326,7 @@ class BattlefieldTool(Tool):
         self._apply_atmosphere(app, self.atmosphere, float(cam_pos.z))
         puff_positions(self.clouds.position, self.layout.offsets, out=self._centers)
         self.puffs.update(self._centers, self.sizes)
+        self.terrain.update()
         self._sync_craters()
         self._sync_missiles()
         self._sync_explosions()
@@ -308,15 +339,21 @@ class BattlefieldTool(Tool):
             visible[(rec.owner, rec.object_id)] = rec
         for key in list(self._crater_nodes):
             if key not in visible:
-                self._crater_nodes.pop(key).removeNode()
+                node = self._crater_nodes.pop(key)
+                if node is not None:
+                    node.removeNode()
         for key, rec in visible.items():
             if key in self._crater_nodes:
+                continue
+            if self.ground.deformed and crater_shape(rec) is not None:
+                self._crater_nodes[key] = None  # the engine's ground holds it: a real hole
                 continue
             np_: NodePath = self.lit.attachNewNode(_crater_geom(rec.object_type))
             rx = max(abs(rec.length[1] - rec.length[0]) / 2.0, 1.0)
             ry = max(abs(rec.width[1] - rec.width[0]) / 2.0, 1.0)
             depth = max(abs(rec.height[1] - rec.height[0]), 0.5)
-            np_.setPos(rec.location[0], rec.location[1], 0.15)
+            x, y = rec.location[0], rec.location[1]
+            np_.setPos(x, y, self.ground.height(x, y) + 0.15)
             np_.setScale(rx, ry, depth)
             self._crater_nodes[key] = np_
 
@@ -377,6 +414,8 @@ class BattlefieldTool(Tool):
             "fragments": self.host.blasts.num_fragments,
             "fragment triangles": frag_tris,
             "craters": len(self._crater_nodes),
+            "terrain triangles": self.terrain.triangle_count if hasattr(self, "terrain") else 0,
+            "terrain chunks rebuilt": self.terrain.rebuilt if hasattr(self, "terrain") else 0,
         }
 
     def on_exit(self) -> None:

@@ -4,6 +4,10 @@ Models stand at the given positions; the eye starts at 0,0,0 looking along +y. T
 appendix D move the eye; ``s`` shoots a ray from the eye through the cross-hair, and the nearest
 model it meets within 5000 m explodes about the point hit. Any number of explosions run at once,
 each independent. Every model is drawn from its explodable form (``FragmentNode``), intact until hit.
+
+Given a world whose ground is not flat (``world=``), that ground is drawn
+(:class:`dynfx.viewer.terrain_node.TerrainNode`) instead of the level card, each model stands on
+it at its position (its z is then a height above the ground) and the eye starts above it.
 """
 
 from __future__ import annotations
@@ -11,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +31,10 @@ from dynfx.explosions.pick import MAX_RANGE, ray_hit
 from dynfx.explosions.pose import all_vertices
 from dynfx.explosions.thesis import ThesisParams, ThesisState, thesis_start, thesis_step
 from dynfx.viewer.shell import Tool, ViewerApp
+
+if TYPE_CHECKING:  # pragma: no cover
+    from dynfx.terrain.heightfield import HeightField
+    from dynfx.terrain.world import World
 
 #: one "unit" of the appendix's keys: a metre of movement, a degree of turn
 MOVE_STEP = 1.0
@@ -65,7 +73,13 @@ class BlowupTool(Tool):
         dump_fragments: Path | None = None,
         site: int = 1,
         application: int = 1,
+        world: World | None = None,
     ) -> None:
+        """``world``: the exercise's world; a ground that is not flat is drawn and the models
+        stand on it."""
+        self.ground: HeightField | None = (
+            world.ground if world is not None and not world.flat_ground else None
+        )
         self.targets = [Target(n, f, np.array(p, dtype=np.float64)) for n, f, p in models]
         self.motion = motion
         self.dump_fragments = dump_fragments
@@ -74,12 +88,23 @@ class BlowupTool(Tool):
         self.batch = ExplosionBatch(self.physical)
         self.thesis = ThesisParams()
         self.eye = np.zeros(3)
+        if self.ground is not None:
+            self._stand_on_ground(self.ground)
         self.heading = 0.0  # degrees, 0 = +y, positive turns right
         self.pitch = 0.0
         self.t = 0.0
         self.shots = self.hits = self.misses = 0
         self.events: list[str] = []
         self.app: ViewerApp | None = None
+
+    def _stand_on_ground(self, ground: HeightField) -> None:
+        """Each model's z becomes a height above the ground under it; the eye starts 1.7 m up."""
+        for t in self.targets:
+            x, y = t.position[0], t.position[1]
+            bottom = min(0.0, float(t.form.bounds()[0][2]))
+            t.position[2] += float(ground.height(np.array([x]), np.array([y]))[0]) - bottom
+        h = float(ground.height(np.array([self.eye[0]]), np.array([self.eye[1]]))[0])
+        self.eye[2] = max(self.eye[2], h + 1.7)
 
     # ----- scene ------------------------------------------------------------------------------
     def setup(self, app: ViewerApp) -> None:
@@ -109,6 +134,11 @@ class BlowupTool(Tool):
     def _ground(self, app: ViewerApp) -> None:
         from panda3d.core import CardMaker
 
+        if self.ground is not None:
+            from dynfx.viewer.terrain_node import TerrainNode
+
+            self.terrain = TerrainNode(app.render, self.ground, grid_step=0.0)
+            return
         if not self.targets:
             return
         z = min(float(t.form.bounds()[0][2] + t.position[2]) for t in self.targets)

@@ -13,17 +13,24 @@ A screenshot reads back the last frame drawn, which is the previous frame, so a 
 once a frame has been drawn with the eye where it is now (:data:`DRAWN_FRAMES`): without that, a
 view whose first frame comes late (a loaded machine) photographed the "clouds" before anything had
 been drawn, and got an all-black picture.
+
+Over real ground the director is given the world's box and the ground's height (a function of x
+and y): the shots scale with the box and keep the eye above the ground, high enough to see what it
+looks at over the hills between (:func:`clear_height`). Without them it frames the thesis's flat
+10 km world as it always did.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, field, replace
 
 from dynfx.clouds.atmosphere import BATTLEFIELD_LIMITS, StratusLayer, constrain
 
 Vec3 = tuple[float, float, float]
+Box = tuple[float, float, float, float]  # x0, y0, x1, y1 (local metres)
+GroundHeight = Callable[[float, float], float]  # the ground's height at (x, y)
 
 SHOT_DELAY_S = 0.8  # an event is photographed this long after the eye arrives
 GRACE_S = 6.0  # the longest the view stays up after the exercise to photograph queued events
@@ -35,6 +42,11 @@ CRATER = "crater"
 EXPLOSION = "explosion"
 BELOW_STRATUS = "below the stratus layer"
 ENTERING_STRATUS = "entering the stratus layer"
+REFERENCE_SIZE_M = 10_000.0  # the thesis's world, for which the shots' distances were chosen
+# the overview's axis passes this far (degrees) above the centre it frames (as over flat ground)
+_OVERVIEW_TILT = math.degrees(
+    math.atan2(890.0, math.hypot(2100.0, 4700.0)) + math.atan2(260.0, math.hypot(1800.0, 3200.0))
+)
 
 
 @dataclass(frozen=True)
@@ -45,19 +57,66 @@ class Shot:
     look: Vec3
 
 
-def overview(centre: tuple[float, float]) -> Shot:
-    """The home view: from the south-west, low, over the targets towards the clouds."""
+def box_scale(box: Box | None) -> float:
+    """The box's larger side in units of the thesis's 10 km world (1 without a box)."""
+    if box is None:
+        return 1.0
+    return max(box[2] - box[0], box[3] - box[1]) / REFERENCE_SIZE_M
+
+
+def clear_height(
+    eye: tuple[float, float], target: Vec3, ground: GroundHeight, margin: float, samples: int = 48
+) -> float:
+    """The lowest eye height at ``eye`` from which the line to ``target`` clears the ground: by
+    ``margin`` at the eye, less and less towards the target (which may sit on the ground)."""
+    ex, ey = eye
+    tx, ty, tz = target
+    need = ground(ex, ey) + margin
+    for k in range(1, samples):
+        t = k / samples
+        g = ground(ex + (tx - ex) * t, ey + (ty - ey) * t) + margin * (1.0 - t)
+        need = max(need, (g - tz * t) / (1.0 - t))  # eye + (target - eye) t >= g
+    return need
+
+
+def overview(
+    centre: tuple[float, float], box: Box | None = None, ground: GroundHeight | None = None
+) -> Shot:
+    """The home view: from the south-west, low, over the targets towards the clouds (distances
+    scaled to the box; over real ground, high enough to see the centre, which it keeps where the
+    flat world's overview has it in the picture)."""
     cx, cy = centre
-    return Shot((cx - 1800.0, cy - 3200.0, 260.0), (cx + 300.0, cy + 1500.0, 1150.0))
-
-
-def close_look(p: Vec3, distance: float, height: float, bearing: float) -> Shot:
-    """An eye ``distance`` metres from ``p`` on ``bearing`` (degrees), ``height`` above it."""
-    b = math.radians(bearing)
-    return Shot(
-        (p[0] - distance * math.sin(b), p[1] - distance * math.cos(b), p[2] + height),
-        (p[0], p[1], p[2] + 0.3 * height),
+    s = box_scale(box)
+    ex, ey = cx - 1800.0 * s, cy - 3200.0 * s
+    if box is not None:
+        ex, ey = min(max(ex, box[0]), box[2]), min(max(ey, box[1]), box[3])
+    lx, ly = cx + 300.0 * s, cy + 1500.0 * s
+    if ground is None:
+        return Shot((ex, ey, 260.0 * s), (lx, ly, 1150.0 * s))
+    zc = ground(cx, cy)
+    ze = max(
+        ground(ex, ey) + 260.0 * s,  # as high above its ground as over the flat world,
+        zc + 400.0 * s,  # above the centre, to see the relief about it,
+        clear_height((ex, ey), (cx, cy, zc + 20.0), ground, 60.0),  # and the centre over the hills
     )
+    pitch = math.atan2(zc - ze, math.hypot(cx - ex, cy - ey)) + math.radians(_OVERVIEW_TILT)
+    reach = math.hypot(lx - ex, ly - ey)
+    return Shot((ex, ey, ze), (lx, ly, ze + reach * math.tan(pitch)))
+
+
+def close_look(
+    p: Vec3, distance: float, height: float, bearing: float, ground: GroundHeight | None = None
+) -> Shot:
+    """An eye ``distance`` metres from ``p`` on ``bearing`` (degrees), ``height`` above it (and,
+    over real ground, high enough above the ground to see ``p``)."""
+    b = math.radians(bearing)
+    ex, ey = p[0] - distance * math.sin(b), p[1] - distance * math.cos(b)
+    if ground is None:
+        return Shot((ex, ey, p[2] + height), (p[0], p[1], p[2] + 0.3 * height))
+    pz = max(p[2], ground(p[0], p[1]))
+    look = (p[0], p[1], pz + 0.3 * height)
+    ze = max(pz + height, clear_height((ex, ey), look, ground, 0.4 * height))
+    return Shot((ex, ey, ze), look)
 
 
 def toggle_stratus(layer: StratusLayer) -> StratusLayer:
@@ -102,9 +161,18 @@ class _Current:
 class Director:
     """Queues a shot for each new event and plays them one after another, returning home between."""
 
-    def __init__(self, centre: tuple[float, float], stratus_climb_at: float | None = None) -> None:
+    def __init__(
+        self,
+        centre: tuple[float, float],
+        stratus_climb_at: float | None = None,
+        *,
+        box: Box | None = None,
+        ground: GroundHeight | None = None,
+    ) -> None:
         self.centre = centre
-        self.home = overview(centre)
+        self.box = box
+        self.ground = ground
+        self.home = overview(centre, box, ground)
         self.stratus_climb_at = stratus_climb_at
         self.eye = self.home  # where the director put the eye last (the view starts at home)
         self.photographed: set[str] = set()
@@ -178,13 +246,14 @@ class Director:
                 self._craters.add(key)
                 if len(self._craters) <= CRATER_SHOTS:
                     self._queue.append(
-                        _Planned(CRATER, close_look(location, 60.0, 25.0, 30.0), 2.5)
+                        _Planned(CRATER, close_look(location, 60.0, 25.0, 30.0, self.ground), 2.5)
                     )
         for key, position in scene.explosions.items():
             if key not in self._explosions:
                 self._explosions.add(key)
                 self._queue.insert(
-                    0, _Planned(EXPLOSION, close_look(position, 38.0, 14.0, 200.0), 3.0)
+                    0,
+                    _Planned(EXPLOSION, close_look(position, 38.0, 14.0, 200.0, self.ground), 3.0),
                 )
         climb_at = self.stratus_climb_at
         if climb_at is None or now < climb_at or self.climbed_at is not None:
@@ -194,11 +263,21 @@ class Director:
         turned_on = None if s.shown else toggle_stratus(s)
         bottom = (turned_on or s).bottom
         cx, cy = self.centre
+        sc = box_scale(self.box)
+        below_y, enter_y = cy - 2500.0 * sc, cy - 900.0 * sc
+        below_z, enter_z = 250.0, bottom - 120.0
+        if self.ground is not None:  # the layer's heights are above sea level, the eye above ground
+            below_z += self.ground(cx, below_y)
+            enter_z = max(enter_z, self.ground(cx, enter_y) + 50.0)
         self._queue[0:0] = [
-            _Planned(BELOW_STRATUS, Shot((cx, cy - 2500.0, 250.0), (cx, cy + 1500.0, bottom)), 2.0),
+            _Planned(
+                BELOW_STRATUS,
+                Shot((cx, below_y, below_z), (cx, cy + 1500.0 * sc, max(bottom, below_z))),
+                2.0,
+            ),
             _Planned(
                 ENTERING_STRATUS,
-                Shot((cx, cy - 900.0, bottom - 120.0), (cx, cy + 2000.0, bottom - 100.0)),
+                Shot((cx, enter_y, enter_z), (cx, cy + 2000.0 * sc, enter_z + 20.0)),
                 2.0,
             ),
         ]

@@ -7,6 +7,10 @@ and 1|2 boundaries (speed changes), ``b`` aerial view of the whole world with th
 exits. The mouse moves the eye as in the modeler (:mod:`dynfx.viewer.eye`).
 Beyond the thesis: ``t`` hides or shows the clouds' trails, ``v`` the wind arrows.
 
+Given a world whose ground is not flat (``world=``), the ground is that world's terrain
+(:class:`dynfx.viewer.terrain_node.TerrainNode`) instead of the flat card and its chequered cells;
+the wind arrows stand on it and the eye stays above it.
+
 Data flows one way: the population state (:mod:`dynfx.winds.population`) is stepped in
 :meth:`WindsTool.simulate` and only read in :meth:`WindsTool.sync`, which copies it to the puff
 instance buffer, the trail lines and the HUD.
@@ -28,6 +32,8 @@ from dynfx.winds.population import CloudState, puff_positions, step
 
 if TYPE_CHECKING:  # pragma: no cover
     from dynfx.clouds.cloudfile import CloudDesign
+    from dynfx.terrain.heightfield import HeightField
+    from dynfx.terrain.world import World
     from dynfx.winds.scenario import Scenario
 
 F32 = npt.NDArray[np.float32]
@@ -76,8 +82,12 @@ EYE_LIMITS = ((0.0, 10_000.0), (0.0, 10_000.0), (3.0, 8000.0))
 """The eye's limits in the world (appendix B), lifted by the aerial view."""
 
 
-def clamp_eye(eye: EyeState) -> EyeState:
+def clamp_eye(eye: EyeState, floor: float | None = None) -> EyeState:
+    """The eye within :data:`EYE_LIMITS` (and no lower than ``floor``, the ground's height plus
+    the lowest eye height, over real ground)."""
     (x0, x1), (y0, y1), (z0, z1) = EYE_LIMITS
+    if floor is not None:
+        z0 = max(z0, floor)
     x, y, z = eye.pos
     pos = (min(max(x, x0), x1), min(max(y, y0), y1), min(max(z, z0), z1))
     return eye if pos == eye.pos else replace(eye, pos=pos)
@@ -226,8 +236,13 @@ class WindsTool(Tool):
     title = "Wind Vector Simulator"
     stats_key = "f1"
 
-    def __init__(self, design: CloudDesign, scenario: Scenario) -> None:
+    def __init__(self, design: CloudDesign, scenario: Scenario, world: World | None = None) -> None:
+        """``world``: the exercise's world; its ground is drawn when it is not flat."""
         self.design = design
+        self.world = world
+        self.terrain_ground: HeightField | None = (
+            world.ground if world is not None and not world.flat_ground else None
+        )
         self.params = scenario.params
         self.layout = scenario.layout
         self.state: CloudState = scenario.state
@@ -258,8 +273,11 @@ class WindsTool(Tool):
         lens.setNearFar(2.0, 80_000.0)
         lens.setFov(80.0)
         self.stratus = StratusNode(app.render, self.design.atmosphere, ground=False)
-        self._ground(app)
-        self._cell_tiles(app)
+        if self.terrain_ground is not None:
+            self._terrain(app, self.terrain_ground)
+        else:
+            self._ground(app)
+            self._cell_tiles(app)
         self.field_is_cells = isinstance(self.params.field, CellField)
         self.boundaries = Lines(app.render, "cell-boundaries", thickness=2.0)
         if isinstance(self.params.field, CellField):
@@ -292,6 +310,19 @@ class WindsTool(Tool):
         g.setP(-90)
         g.setColor(*self.design.atmosphere.ground_color, 1.0)
         flat_background(g, 0)
+
+    def _terrain(self, app: ViewerApp, ground: HeightField) -> None:
+        from dynfx.viewer.terrain_node import TerrainNode, add_sun
+
+        self.terrain = TerrainNode(app.render, ground, grid_step=0.0)
+        add_sun(app.render, self.terrain.root)
+
+    def ground_height(self, x: float, y: float) -> float:
+        """The ground's height at (x, y): 0 on the flat world."""
+        g = self.terrain_ground
+        if g is None:
+            return 0.0
+        return float(g.height(np.array([x], np.float64), np.array([y], np.float64))[0])
 
     def _cell_tiles(self, app: ViewerApp) -> None:
         from panda3d.core import CardMaker
@@ -377,7 +408,11 @@ class WindsTool(Tool):
             self._next_trail += TRAIL_EVERY
         self.eye.step(dt, self.app.mouse_xy())
         if not self.aerial:
-            self.eye.state = clamp_eye(self.eye.state)
+            floor = None
+            if self.terrain_ground is not None:
+                x, y, _ = self.eye.state.pos
+                floor = self.ground_height(x, y) + EYE_LIMITS[2][0]
+            self.eye.state = clamp_eye(self.eye.state, floor)
 
     # ----- copy to the scene ----------------------------------------------------------------
     def sync(self) -> None:
@@ -431,6 +466,9 @@ class WindsTool(Tool):
             gy = np.linspace(w.y_min, w.y_max, 7)[1:-1]
             xx, yy = np.meshgrid(gx, gy)
             base = np.column_stack([xx.ravel(), yy.ravel(), np.full(xx.size, ARROW_HEIGHT)])
+        if self.terrain_ground is not None:  # on the ground, wherever it is
+            g = self.terrain_ground
+            base[:, 2] += g.height(base[:, 0], base[:, 1])
         probe = base.copy()
         probe[:, 2] = 2000.0  # the wind at cloud height, drawn on the ground
         wind = f.wind_at(probe, self.state.time)

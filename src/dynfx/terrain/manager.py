@@ -273,10 +273,14 @@ class TerrainManager(EngineBase):
 
     def create_random_object(self) -> Record | None:
         """Key ``a``: a test Create/Modify (a building somewhere in the terrain database)."""
-        x, y = self._rng.uniform(500, 9500), self._rng.uniform(500, 9500)
+        x0, y0, x1, y1 = (
+            (0.0, 0.0, 10_000.0, 10_000.0) if self.ground is None else self.ground.bounds
+        )
+        x, y = self._rng.uniform(x0 + 500, x1 - 500), self._rng.uniform(y0 + 500, y1 - 500)
+        z = 0.0 if self.ground is None else float(self.ground.height(x, y))
         return self.create_modify(
             self.address, object_type=ObjectType.BUILDING, object_material=Material.CONCRETE,
-            location=(x, y, 0.0), height=(0.0, 12.0), length=(-10.0, 10.0), width=(-8.0, 8.0),
+            location=(x, y, z), height=(0.0, 12.0), length=(-10.0, 10.0), width=(-8.0, 8.0),
         )  # fmt: skip
 
     def delete_newest_object(self) -> Record | None:

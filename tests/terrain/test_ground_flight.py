@@ -13,7 +13,7 @@ import pytest
 from dynfx.dis import Detonation, DetonationResult, EntityState, decode_datagram
 from dynfx.terrain.craters import CraterShape
 from dynfx.terrain.heightfield import HeightField
-from dynfx.terrain.missile import launcher_position
+from dynfx.terrain.missile import launcher_position, plan_flight
 from dynfx.terrain.player import Player, PlayerConfig
 
 TM = (1, 1)
@@ -173,3 +173,17 @@ def test_on_flat_ground_missiles_land_where_they_did_without_a_ground() -> None:
         assert math.dist(a, b) < 1e-3
     assert flat[0][1] == DetonationResult.ENTITY_IMPACT
     assert math.dist(flat[0][0], (4000.0, 6000.0, 1.0)) < 1e-6
+
+
+def test_launchers_and_random_targets_stand_on_land() -> None:
+    # a coast: the western 60 % of the box is sea (elevation -20 m), the rest land at +30 m
+    xs = np.arange(101) * 100.0
+    z = np.where(xs < 6000.0, -20.0, 30.0)[None, :].repeat(101, axis=0)
+    sea = HeightField(z.astype(np.float32), 0.0, 0.0, 100.0)
+    for host in range(1, 30):
+        x, y, _ = launcher_position(1, host, ground=sea)
+        assert float(sea.elevation(x, y)) >= 0.0, (host, x)
+    rng = random.Random(4)
+    for n in range(30):
+        f = plan_flight(rng, (8000.0, 5000.0, 30.0), 0.0, n, n, ground=sea)
+        assert float(sea.elevation(f.target[0], f.target[1])) >= 0.0, f.target

@@ -116,13 +116,23 @@ def _inside(ground: HeightField, margin: float, rx: float, ry: float) -> tuple[f
     return (x, y, _height(ground, x, y))
 
 
+def _on_land(ground: HeightField, margin: float, rng: random.Random) -> tuple[float, float, float]:
+    """:func:`_inside` at random fractions, drawn again (up to 50 times) while the point is in
+    the water (elevation below 0 m): launchers and craters belong on land."""
+    for _ in range(50):
+        p = _inside(ground, margin, rng.random(), rng.random())
+        if float(ground.elevation(p[0], p[1])) >= 0.0:
+            break
+    return p
+
+
 def launcher_position(site: int, host: int, *, ground: HeightField | None = None) -> Vec3:
     """A host's launcher: a fixed, reproducible spot in the terrain database (on ``ground``,
-    inside its box, when one is given)."""
+    on land inside its box, when one is given)."""
     r = random.Random(site * 65536 + host)
     if ground is None:
         return (r.uniform(1000, WORLD_SIZE - 1000), r.uniform(1000, WORLD_SIZE - 1000), 0.0)
-    return _inside(ground, LAUNCHER_MARGIN_M, r.random(), r.random())
+    return _on_land(ground, LAUNCHER_MARGIN_M, r)
 
 
 def _loft(ground: HeightField, p0: Vec3, target: Vec3, duration: float, clearance: float) -> float:
@@ -160,7 +170,7 @@ def plan_flight(
     """A ballistic flight from the launcher to ``target`` (default: a random point at least 300 m
     away inside the world), reaching exactly there.
 
-    With a ``ground``: a random target lies on it, inside its box; a given target is raised to the
+    With a ``ground``: a random target lies on it, on land inside its box; a given target is raised to the
     ground if it is below it; and unless ``clearance`` is None the arc is lofted to pass that many
     metres over the ground under its straight line. The flight is the arc to the target: where it
     meets the ground first is :func:`meet_ground`'s to find.
@@ -170,7 +180,7 @@ def plan_flight(
             if ground is None:
                 tx, ty = rng.uniform(200, WORLD_SIZE - 200), rng.uniform(200, WORLD_SIZE - 200)
             else:
-                tx, ty, _ = _inside(ground, TARGET_MARGIN_M, rng.random(), rng.random())
+                tx, ty, _ = _on_land(ground, TARGET_MARGIN_M, rng)
             if math.hypot(tx - launcher[0], ty - launcher[1]) >= 300:
                 break
         target = (tx, ty, 0.0)

@@ -40,39 +40,14 @@ from typing import Any
 
 import numpy as np
 
+from common import open_offscreen
+
 THESIS = [  # puffs, rows, depth, still frames/s, worst frames/s driving through (Table 5)
     (1, 1, 1, 20.0, 10.0),
     (50, 3, 3, 10.0, 4.0),
     (200, 5, 5, 5.0, 2.5),
     (200, 4, 10, 6.7, 2.0),
 ]
-
-
-def _open(size: tuple[int, int]) -> Any:
-    from panda3d.core import loadPrcFileData
-
-    from dynfx.viewer.shell import has_display
-
-    w, h = size
-    lines = [
-        f"win-size {w} {h}",
-        "window-type offscreen",
-        "audio-library-name null",
-        "sync-video false",
-        "framebuffer-alpha false",
-        "notify-level error",
-        "textures-power-2 none",
-    ]
-    if not has_display():
-        lines.append("load-display p3headlessgl")
-    loadPrcFileData("bench", "\n".join(lines))
-    from direct.showbase.ShowBase import ShowBase
-
-    base = ShowBase()
-    base.disableMouse()
-    base.camLens.setFov(60)
-    base.camLens.setNearFar(0.5, 250_000)
-    return base
 
 
 class Bench:
@@ -261,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     w, h = (int(v) for v in args.size.lower().split("x"))
     still, drive, segment = (60, 120, 6) if args.full else (12, 36, 6)
     limit, steps = (819_200, 4) if args.full else (204_800, 1)
-    base = _open((w, h))
+    base = open_offscreen((w, h))
     bench = Bench(base, segment)
     gsg = base.win.getGsg()
     contenders = ["instanced_sprite", "instanced_sprite_half", "instanced_classic", "node_per_puff"]

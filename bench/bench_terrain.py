@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import random
 import socket
 import subprocess
@@ -43,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from common import machine
 from dynfx.dis import Detonation, Header, RequestId, decode_datagram, encode_pdu
 from dynfx.netsim.simnet import SimNet
 from dynfx.terrain.frame import Frame
@@ -380,26 +380,6 @@ def dem_load(repeats: int = 3) -> dict[str, Any]:
         "seconds_rasterio_read": round(t_read, 4),
         "ratio": round(t_load / t_read, 1),
         "repeats": repeats,
-    }
-
-
-def machine() -> dict[str, Any]:
-    """What ran the bench: CPU model, cores, load (timings from a busy machine read slower)."""
-    model = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu_model": model,
-        "cpu_count": os.cpu_count(),
-        "cpus_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-        "load_average_1_5_15min": [round(v, 2) for v in os.getloadavg()],
-        "python": platform.python_version(),
-        "numpy": np.__version__,
     }
 
 

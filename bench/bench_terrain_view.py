@@ -33,7 +33,6 @@ import argparse
 import json
 import math
 import os
-import platform
 import statistics
 import sys
 import time
@@ -42,29 +41,11 @@ from typing import Any
 
 import numpy as np
 
+from common import machine, open_offscreen
+
 SUN = (0.9, 0.88, 0.8)
 SUN_HPR = (35.0, -55.0, 0.0)
 AMBIENT = (0.45, 0.45, 0.5)
-
-
-def machine() -> dict[str, Any]:
-    """What ran the bench: CPU model, cores, load (timings from a busy machine read slower)."""
-    model = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu_model": model,
-        "cpu_count": os.cpu_count(),
-        "cpus_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-        "load_average_1_5_15min": [round(v, 2) for v in os.getloadavg()],
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-    }
 
 
 def fractal_dem(n: int = 126, cell: float = 80.0, seed: int = 7) -> Any:
@@ -94,33 +75,6 @@ def load_dem() -> tuple[Any, str]:
         return g.heightfield(), f"default DEM {Path(str(DEFAULT_DEM)).name}, 10 km about the origin"
     except Exception as exc:  # noqa: BLE001 - no rasterio, no file: the synthetic DEM instead
         return fractal_dem(), f"synthetic fractal 126 x 126 at 80 m ({type(exc).__name__}: {exc})"
-
-
-def _open(size: tuple[int, int]) -> Any:
-    from panda3d.core import loadPrcFileData
-
-    from dynfx.viewer.shell import has_display
-
-    w, h = size
-    lines = [
-        f"win-size {w} {h}",
-        "window-type offscreen",
-        "audio-library-name null",
-        "sync-video false",
-        "framebuffer-alpha false",
-        "notify-level error",
-        "textures-power-2 none",
-    ]
-    if not has_display():
-        lines.append("load-display p3headlessgl")
-    loadPrcFileData("bench", "\n".join(lines))
-    from direct.showbase.ShowBase import ShowBase
-
-    base = ShowBase()
-    base.disableMouse()
-    base.camLens.setFov(60.0)
-    base.camLens.setNearFar(1.0, 60_000.0)
-    return base
 
 
 def flight(
@@ -290,7 +244,7 @@ def main() -> None:
 
     dem, dem_source = load_dem()
     flat = World.flat().ground
-    base = _open(size)
+    base = open_offscreen(size, near=1.0, far=60_000.0)
     scene = Scene(base)
     path = flight(dem, frames)
     gsg = base.win.getGsg()

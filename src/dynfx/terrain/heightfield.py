@@ -314,21 +314,23 @@ class HeightField:
         mm = np.rint(shape.offsets(xs[None, :], ys[:, None]) * 1000.0).astype(np.int32)
         if sign < 0:
             mm = -mm
-        for j in range(j0, j1):
-            rows = mm[(j - j0) * k : (j - j0) * k + k + 1]
-            for i in range(i0, i1):
-                block = rows[:, (i - i0) * k : (i - i0) * k + k + 1]
-                if not block.any():
-                    continue
-                t = int(self._tile_of[j, i])
-                if t < 0:
-                    t = self._new_tile()
-                    self._tile_of[j, i] = t
-                tile = self._tiles[t]
-                tile += block
-                if not tile.any():  # back to level: freed, so the sparse form stays canonical
-                    self._tile_of[j, i] = -1
-                    self._free.append(t)
+        nj, ni = j1 - j0, i1 - i0
+        r, c = mm.strides
+        # each base cell's (k + 1) x (k + 1) nodes, neighbours sharing their edge nodes (a view)
+        blocks = np.lib.stride_tricks.as_strided(
+            mm, shape=(nj, ni, k + 1, k + 1), strides=(k * r, k * c, r, c), writeable=False
+        )
+        js, is_ = np.nonzero(blocks.any(axis=(2, 3)))
+        if len(js):
+            cells_j, cells_i = js + j0, is_ + i0
+            slots = self._tile_of[cells_j, cells_i]
+            for n in np.flatnonzero(slots < 0):  # new tiles: few, and only on a first crater
+                slots[n] = self._tile_of[cells_j[n], cells_i[n]] = self._new_tile()
+            self._tiles[slots] += blocks[js, is_]
+            level = ~self._tiles[slots].any(axis=(1, 2))
+            for n in np.flatnonzero(level):  # back to level: freed, the sparse form canonical
+                self._tile_of[cells_j[n], cells_i[n]] = -1
+                self._free.append(int(slots[n]))
         return Window(i0, j0, i1, j1)
 
     def _new_tile(self) -> int:

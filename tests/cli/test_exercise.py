@@ -21,8 +21,9 @@ def test_help(help_of: Callable[..., str]) -> None:
     text = help_of("exercise")
     for flag in ("--players", "--duration S", "--settle S", "--late-join S", "--cloud-file FILE",
                  "--wind PATH", "--models MODEL", "--targets", "--fire-interval S", "--loss",
-                 "--duplication", "--reorder", "--address-base", "--out", "--no-view",
-                 "--offscreen"):  # fmt: skip
+                 "--duplication", "--reorder", "--partition HOST:START:SECONDS",
+                 "--kill-manager-at S", "--restart-player-at S", "--address-base", "--out",
+                 "--no-view", "--offscreen"):  # fmt: skip
         assert flag in text, flag
 
 
@@ -47,6 +48,13 @@ def test_help(help_of: Callable[..., str]) -> None:
         (["--address-base", "10.1.2.3"], ("127.0.0.0/8",)),
         (["--address-base", "nonsense"], ("--address-base must be an IPv4 address",)),
         (["--address-base", "127.0.0.250"], ("--address-base", "no room for 3 players")),
+        (["--partition", "nobody:5:3"], ("--partition", "no host 'nobody'", "player-1")),
+        (["--partition", "player-4:5:3"], ("--partition", "no host 'player-4'")),
+        (["--partition", "view:5:0"], ("--partition", "SECONDS > 0")),
+        (["--partition", "view:40:3"], ("--partition must be 0..38",)),
+        (["--kill-manager-at", "0"], ("--kill-manager-at must be 0..38",)),
+        (["--kill-manager-at", "38"], ("--kill-manager-at", "before the exercise settles")),
+        (["--restart-player-at", "-2"], ("--restart-player-at must be 0..38",)),
         (["--out", "{tmp}/a-file"], ("--out", "is a file")),
         (["--out", "{tmp}/a-file/below"], ("--out", "cannot write there")),
     ],
@@ -73,6 +81,9 @@ def test_bad_flags_are_one_line_and_nothing_is_written(
         (["--transport", "broadcast"], "--transport"),
         (["--players", "three"], "--players"),
         (["--models"], "--models"),
+        (["--partition", "view"], "expected HOST:START:SECONDS"),
+        (["--partition", "view:soon:3"], "expected HOST:START:SECONDS"),
+        (["--kill-manager-at", "soon"], "--kill-manager-at"),
     ],
 )
 def test_malformed_flags_are_usage_errors(

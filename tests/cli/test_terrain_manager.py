@@ -84,6 +84,12 @@ def test_host_file_gives_hosts_and_peers(tmp_path: Path) -> None:
         (["--bind", "nonsense"], ("--bind", "nonsense")),
         (["--damage", "/no/such/rules.json"], ("--damage", "cannot read")),
         (["--dump-matrix", "/no/such/dir/tm.json"], ("--dump-matrix", "does not exist")),
+        # the exercise's hidden fault and status options
+        (["--loss", "1"], ("--loss must be a fraction in [0, 1)", "1")),
+        (["--reorder", "-0.1"], ("--reorder must be a fraction",)),
+        (["--partition", "soon"], ("--partition", "START:SECONDS")),
+        (["--partition", "3:0"], ("--partition", "SECONDS > 0")),
+        (["--status", "/no/such/dir/s.json"], ("--status", "does not exist")),
     ],
 )
 def test_bad_flags_are_one_line(
@@ -104,3 +110,45 @@ def test_site_and_host_are_required(
 ) -> None:
     usage_error(cli("terrain-manager", "--headless"), "--site")
     usage_error(cli(*TM, "--transport", "carrier-pigeon"), "--transport")
+
+
+def test_the_exercises_hidden_options_fault_its_receive_side_and_write_its_status(
+    tmp_path: Path, loopback: Callable[[int], str]
+) -> None:
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    from dynfx.dis import Header, RequestId, encode_pdu
+    from dynfx.exercise.convergence import read_status
+
+    status = tmp_path / "tm.status.json"
+    tm = (loopback(40), 3000)
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    # half of what it hears is lost, counted; its status file appears at once
+    argv = ["terrain-manager", "--site", "1", "--host", "1", "--bind", f"{tm[0]}:{tm[1]}",
+            "--peer", "{}:{}".format(*probe.getsockname()), "--headless", "--duration", "4",
+            "--loss", "0.5", "--fault-seed", "4", "--status", str(status), "--terrain", "flat"]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-m", "dynfx", *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 20
+        while read_status(status, pid=proc.pid) is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        s = read_status(status, pid=proc.pid)
+        assert s is not None and s.name == "terrain-manager" and s.records == 0
+        for _ in range(40):
+            probe.sendto(encode_pdu(RequestId(entries=()), Header()), tm)
+            time.sleep(0.01)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        probe.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err[-2000:]
+    summary = json.loads(out.strip().splitlines()[-1])
+    faults = summary["faults"]
+    assert 5 < faults["lost"] < 35, faults  # 40 Request IDs at 50 % loss
+    assert summary["stats"]["pdus_in"]["request_id"] == 40 - faults["lost"]

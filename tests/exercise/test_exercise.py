@@ -49,8 +49,11 @@ def test_short_exercise_offscreen_converges_and_shows_every_effect(tmp_path: Pat
         "6",
         "--late-join",
         "4",
-        # every player's even shots go at targets, its odd ones make craters: at the default 3 s a
-        # player that starts 4 s late on a loaded machine fires only its target shot in 10 s
+        # one target (player 1's first shot): the other players' shots make craters from their
+        # first. A missile now flies for 15-30 s, one at a time, so in 10 s of firing a player
+        # with a target fires nothing else (the exercise waits for what is still in the air)
+        "--targets",
+        "1",
         "--fire-interval",
         "2",
         "--size",
@@ -95,26 +98,39 @@ def test_short_exercise_offscreen_converges_and_shows_every_effect(tmp_path: Pat
     assert {"1", "2", "3"} <= types, "tshark dissects Entity State, Fire and Detonation"
 
 
-def test_exercise_with_30_percent_loss_still_converges(tmp_path: Path) -> None:
-    out = tmp_path / "lossy"
+def test_exercise_with_30_percent_loss_and_every_fault_still_converges(tmp_path: Path) -> None:
+    """Loss, duplication and reordering at every receiver (the terrain manager's too), a player cut
+    off and healed, the terrain manager SIGKILLed and restarted from its recorder, a player
+    restarted afresh: every verdict passes, and the exercise ended because every host showed it
+    held the terrain manager's terrain.
+
+    Two targets (players 1 and 2 own one each; player 3 fires at open ground from its first shot)
+    and 16 s of firing: a missile flies for about 8 s and the terrain manager loses 30 % of the
+    Detonations, so this leaves about five chances of a crater."""
+    out = tmp_path / "faults"
     r, doc = run_exercise(
-        out,
-        "--no-view",
-        "--loss",
-        "0.3",
-        "--duration",
-        "10",
-        "--settle",
-        "10",
-        "--late-join",
-        "4",
-        "--fire-interval",
-        "2",
-        "--address-base",
-        _base(2),
-    )
-    assert r.returncode == 0, (doc["verdict"], doc.get("explosions_missed"), r.stderr[-2000:])
+        out, "--no-view", "--loss", "0.3", "--duplication", "0.1", "--reorder", "0.1",
+        "--partition", "player-2:7:4", "--kill-manager-at", "5", "--restart-player-at", "6",
+        "--duration", "16", "--settle", "4", "--late-join", "3", "--fire-interval", "2",
+        "--targets", "2", "--seed", "2", "--address-base", _base(3),
+    )  # fmt: skip
+    assert r.returncode == 0, (doc["verdict"], doc["convergence"], r.stderr[-2000:])
+    assert all(doc["verdict"].values()), doc["verdict"]
+    conv = doc["convergence"]
+    assert conv["ended"] == "converged" and conv["waiting"] == {}
+    assert [f["host"] for f in conv["faults"]] == ["terrain-manager", "player-1"]
+    assert set(conv["hosts"]) == {"player-1", "player-2", "player-3", "view"}
+    for name, h in conv["hosts"].items():
+        assert h["digest_equal"] and h["last_reconciled_s"] is not None, name
+        if conv["last_change_s"] is not None:
+            assert h["last_reconciled_s"] > conv["last_change_s"], name
+    hosts = {h["name"]: h for h in doc["hosts"]}
+    assert hosts["terrain-manager"]["faults"]["lost"] > 0, "the terrain manager's receive side"
+    assert hosts["player-2"]["faults"]["cut_off_in"] > 0, "player-2 was cut off"
+    assert hosts["player-2"]["faults"]["cut_off_out"] > 0
+    assert hosts["player-1"]["restarted"] and not hosts["player-2"]["restarted"]
+    assert doc["terrain"]["differences"] == {}
+    assert "killed (SIGKILL)" in r.stderr and "every host holds" in r.stderr
     lost = sum(h.get("faults", {}).get("lost", 0) for h in doc["hosts"])
     assert lost > 0, "the receivers really dropped datagrams"
-    assert doc["verdict"]["terrain identical on every host"], doc["terrain"]
-    assert doc["verdict"]["late joiner converged"], doc["late_joiner"]
+    assert doc["late_joiner"]["converged"], doc["late_joiner"]

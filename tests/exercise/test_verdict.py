@@ -12,6 +12,7 @@ import pytest
 from dynfx.dis.enums import Appearance, ObjectType
 from dynfx.exercise.plan import ExercisePlan
 from dynfx.exercise.verdict import (
+    CONVERGED_ON_EVIDENCE,
     CRATERS_MADE,
     EXPLOSIONS_IDENTICAL,
     GROUND_IDENTICAL,
@@ -23,6 +24,7 @@ from dynfx.exercise.verdict import (
     count_craters,
     late_joiner,
     report_doc,
+    terrain_differences,
     terrain_manager_host,
 )
 
@@ -32,8 +34,13 @@ GROUND = "g" * 64  # the height field's digest (ground and craters)
 BOOM = "1:100:1"
 
 
-def record(object_type: int, appearance: int) -> dict[str, Any]:
-    return {"object_id": 1, "object_type": object_type, "appearance": appearance}
+def record(object_type: int, appearance: int, oid: int = 1, seq: int = 1) -> dict[str, Any]:
+    return {"sequence": {"site": 1, "host": 2, "number": seq}, "object_id": oid,
+            "object_type": object_type, "appearance": appearance}  # fmt: skip
+
+
+#: the terrain manager's records in ``gathered()`` as (site, host, object ID, sequence number)
+TM_RECORDS = [[1, 2, 1, 3], [1, 2, 2, 2], [1, 2, 3, 1]]
 
 
 def player(name: str, *, late: bool = False, **over: Any) -> dict[str, Any]:
@@ -68,9 +75,9 @@ def gathered(**over: Any) -> Gathered:
                     "site": 1,
                     "host": 1,
                     "records": [
-                        record(ObjectType.CRATER, Appearance.INTACT),
-                        record(ObjectType.CRATER, Appearance.DELETED),  # filled in again
-                        record(ObjectType.BUILDING, Appearance.DAMAGED),
+                        record(ObjectType.CRATER, Appearance.INTACT, 1, 3),
+                        record(ObjectType.CRATER, Appearance.DELETED, 2, 2),  # filled in again
+                        record(ObjectType.BUILDING, Appearance.DAMAGED, 3, 1),
                     ],
                 }
             ],
@@ -96,6 +103,7 @@ def gathered(**over: Any) -> Gathered:
         },  # fmt: skip
         t0=T0,
         ended_at=20.0,
+        convergence={"ended": "converged", "converged": True, "worst_after_last_change_s": 0.1},
     )
     return replace(g, **over)
 
@@ -112,7 +120,7 @@ def only_false(verdict: dict[str, bool]) -> set[str]:
 def test_a_good_exercise_passes_every_check() -> None:
     v = verdict_of(gathered())
     assert list(v) == [TERRAIN_IDENTICAL, LATE_JOINER_CONVERGED, CRATERS_MADE, TARGETS_EXPLODED,
-                       EXPLOSIONS_IDENTICAL, GROUND_IDENTICAL]  # fmt: skip
+                       EXPLOSIONS_IDENTICAL, GROUND_IDENTICAL, CONVERGED_ON_EVIDENCE]  # fmt: skip
     assert all(v.values()), v
 
 
@@ -120,13 +128,16 @@ def test_the_report_document_keeps_its_keys_and_figures() -> None:
     plan = ExercisePlan(players=2, duration_s=12.0, seed=4, late_join_s=4.0)
     traffic = {"pdus": 7}
     doc = report_doc(plan, 6.0, gathered(), traffic, {"summary": {}}, {"clouds": "c.png"})
-    assert list(doc) == ["exercise", "verdict", "terrain", "explosions", "explosions_missed",
-                         "hosts", "traffic", "late_joiner", "frames", "screenshots", "files"]  # fmt: skip
+    assert list(doc) == ["exercise", "verdict", "terrain", "convergence", "explosions",
+                         "explosions_missed", "hosts", "traffic", "late_joiner", "frames",
+                         "screenshots", "files"]  # fmt: skip
     assert doc["exercise"] == {
         "players": 2, "duration_s": 12.0, "settle_s": 6.0, "seed": 4, "transport": "unicast",
-        "loss": 0.0, "duplication": 0.0, "reorder": 0.0, "late_join_at_s": 4.0, "targets": 0,
-        "cloud_file": "(default cloud)", "wind": "thesis cells",
+        "loss": 0.0, "duplication": 0.0, "reorder": 0.0, "partition": "none",
+        "kill_manager_at_s": None, "restart_player_at_s": None, "late_join_at_s": 4.0,
+        "targets": 0, "cloud_file": "(default cloud)", "wind": "thesis cells",
     }  # fmt: skip
+    assert doc["convergence"]["ended"] == "converged"
     assert doc["terrain"] == {
         "manager_digest": TM_DIGEST,
         "digests": dict.fromkeys(["terrain-manager", "player-1", "player-2", "view"], TM_DIGEST),
@@ -135,6 +146,7 @@ def test_the_report_document_keeps_its_keys_and_figures() -> None:
         ),
         "craters": 1,
         "world": {"origin": [36.5967, -121.875, 0.0], "source": "flat"},
+        "differences": {},
     }
     assert doc["explosions"] == {BOOM: ["e1"]} and doc["explosions_missed"] == {}
     assert [h["name"] for h in doc["hosts"]] == ["terrain-manager", "player-1", "player-2", "view"]
@@ -166,6 +178,7 @@ def test_terrain_manager_row_from_its_dump_and_summary_line() -> None:
         "pdus_sent": 5,
         "pdus_received": 4,
         "stats": g.tm_summary["stats"],  # type: ignore[index]
+        "faults": {},
     }
     empty = terrain_manager_host(None, None, "a:1")
     assert empty["terrain_digest"] == "" and empty["pdus_sent"] == "" and empty["records"] == 0
@@ -287,3 +300,42 @@ def test_summaries_without_explosion_fields(missing_key: str, failed: set[str]) 
     g = gathered()
     view = {k: v for k, v in g.view.items() if k != missing_key}
     assert only_false(verdict_of(replace(g, view=view))) == failed
+
+
+def test_an_exercise_that_ran_out_of_time_fails_converged_on_evidence() -> None:
+    timeout = {"ended": "timeout", "converged": False, "waiting": {"view": "terrain differs"}}
+    assert only_false(verdict_of(gathered(convergence=timeout))) == {CONVERGED_ON_EVIDENCE}
+    # an exercise cut short never ran the stopping rule: that is no evidence either
+    assert only_false(verdict_of(gathered(convergence=None))) == {CONVERGED_ON_EVIDENCE}
+
+
+def test_the_report_names_the_records_a_host_lacks_or_holds_differently() -> None:
+    g = gathered(
+        players=[
+            ("player-1", player("player-1", terrain_digest="x" * 64,
+                                matrix_records=[[1, 2, 1, 2], [1, 2, 3, 1], [1, 2, 9, 4]])),
+            ("player-2", None),  # died without a summary: it lacks everything
+        ]
+    )  # fmt: skip
+    doc = report_doc(ExercisePlan(players=2), 8.0, g, {}, {}, {})
+    assert doc["terrain"]["differences"] == {
+        "player-1": {"lacks": [[1, 2, 2, 2]], "stale": [[1, 2, 1, 3]], "extra": [[1, 2, 9, 4]]},
+        "player-2": {"lacks": TM_RECORDS, "stale": [], "extra": []},
+    }
+    assert all("matrix_records" not in h for h in doc["hosts"]), "the keys stay out of the table"
+    assert terrain_differences(g.tm_dump, [{"name": "view", "terrain_digest": TM_DIGEST}]) == {}
+
+
+def test_a_restarted_player_need_not_have_seen_what_exploded_before_its_restart() -> None:
+    g = gathered(players=[("player-1", player("player-1", restarted=True,
+                                              explosion_digests={}, explosion_times={})),
+                          ("player-2", player("player-2", late=True))])  # fmt: skip
+    assert all(verdict_of(g).values())
+    assert report_doc(ExercisePlan(players=2), 8.0, g, {}, {}, {})["explosions_missed"] == {}
+
+
+def test_the_terrain_manager_row_counts_the_faults_where_it_receives() -> None:
+    faults = {"lost": 3, "duplicated": 1, "reordered": 2, "cut_off_in": 0, "cut_off_out": 0}
+    g = gathered()
+    row = terrain_manager_host(g.tm_dump, {**(g.tm_summary or {}), "faults": faults}, "a:1")
+    assert row["faults"] == faults

@@ -105,6 +105,8 @@ def test_four_namespaces_terrain_manager_and_three_players(
         "--port",
         "3000",
         "--headless",
+        "--terrain",  # these tests are about the network: the thesis's flat world, short flights
+        "flat",
     ]
     try:
         tm = run(names[0], "tm", "terrain-manager", "--site", "1", "--host", "1", "--bind",

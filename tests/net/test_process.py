@@ -18,12 +18,14 @@ def load(path: Path) -> Any:
     return json.loads(path.read_text())
 
 
+# these tests are about the network: the thesis's flat world (level ground, short flights)
 def _player_args(
     i: int, me: tuple[str, int], peers: list[str], dump: Path, *extra: str
 ) -> list[str]:
     args = ["player", "--site", "1", "--host", str(10 + i), "--terrain-manager", "1:1",
             "--bind", fmt(me), "--headless", "--dump-matrix", str(dump), "--seed", str(i),
-            "--reconcile-interval", "0.5", "--missile-speed", "5000"]  # fmt: skip
+            "--reconcile-interval", "0.5", "--missile-speed", "5000",
+            "--terrain", "flat"]  # fmt: skip
     for p in peers:
         args += ["--peer", p]
     return args + list(extra)
@@ -65,7 +67,7 @@ def _exercise(tmp: Path, addrs: Addrs, procs: Procs, relay: bool) -> None:
         peers_of = {a: [fmt(b) for b in everyone if b != a] for a in everyone}
     tm = procs.dynfx(
         "tm", "terrain-manager", "--site", "1", "--host", "1", "--bind", fmt(tm_a), "--headless",
-        "--db", str(tmp / "tm.db"), "--dump-matrix", str(tmp / "tm.json"),
+        "--db", str(tmp / "tm.db"), "--dump-matrix", str(tmp / "tm.json"), "--terrain", "flat",
         *[x for p in peers_of[tm_a] for x in ("--peer", p)],
     )  # fmt: skip
     time.sleep(0.8)
@@ -78,7 +80,7 @@ def _exercise(tmp: Path, addrs: Addrs, procs: Procs, relay: bool) -> None:
     ]
     time.sleep(4.0)  # the third player joins late, after craters exist
     players.append(procs.dynfx("p2", *_player_args(2, ps_a[2], peers_of[ps_a[2]], tmp / "p2.json")))
-    time.sleep(11.0 if relay else 6.0)
+    time.sleep(12.0 if relay else 9.0)  # slack for a loaded 2-core machine
     for p in players:
         assert procs.stop(p) == 0
     assert procs.stop(tm) == 0

@@ -311,3 +311,37 @@ def test_via_passes_timers_and_receives_through() -> None:
     assert a.fired == [0.75]
     assert [(d, src) for d, src, _ in b.inbox] == [(b"tick", H)]
     assert b.inbox[0][2] == pytest.approx(0.752)
+
+
+def test_inbound_faults_act_on_everything_one_node_receives_and_count_it() -> None:
+    net, n = _net(A, B, C)
+    inj = net.set_inbound(B, FaultSpec(loss=1.0))
+    n[A].send(b"all", None)
+    n[C].send(b"c to b", B)
+    n[B].send(b"b to a", A)
+    net.run(1.0)
+    assert n[B].inbox == [] and inj.lost == 2
+    assert [d for d, _, _ in n[C].inbox] == [b"all"] and [d for d, _, _ in n[A].inbox] == [
+        b"b to a"
+    ]
+    # a link's own faults come first
+    net.set_link(A, B, FaultSpec())
+    n[A].send(b"again", B)
+    net.run(2.0)
+    assert [d for d, _, _ in n[B].inbox] == [b"again"]
+
+
+def test_a_crashed_node_takes_what_it_had_on_the_wire_and_what_was_coming_to_it() -> None:
+    net, n = _net(A, B, C, latency=0.01)
+    n[A].send(b"from a", None)
+    n[B].send(b"to a", A)
+    net.run(0.005)  # sent, not yet arrived
+    net.crash(A)
+    net.run(1.0)
+    assert n[B].inbox == [] and n[C].inbox == [], "what A had sent never arrives"
+    assert n[A].inbox == [], "nor what was on its way to A"
+    assert A not in net.nodes
+    net.add(A, fresh := Node())  # restarted on the same address
+    n[B].send(b"hello again", A)
+    net.run(2.0)
+    assert [d for d, _, _ in fresh.inbox] == [b"hello again"]

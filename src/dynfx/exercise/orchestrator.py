@@ -6,8 +6,17 @@ Timeline (wall clock, seconds since the start):
 - ``late_join_at``: the last player starts and must catch up through Request ID / Reply Object;
 - ``duration``: players stop firing (they read the same plan); the exercise settles for
   ``settle_s`` so that reconciliation repairs what loss took;
+- then it ends on evidence (:mod:`dynfx.exercise.convergence`): once every host's status says its
+  terrain equals the terrain manager's and that it reconciled after the manager's last change --
+  at most ``MAX_WAIT_S`` after the settle time (or after the last missile landed), after which
+  the report names what each host lacks;
 - then every process gets SIGTERM and writes its summary (players) or matrix dump (terrain manager),
   and the orchestrator writes the report, the pcap and keeps the recorder database.
+
+The plan's faults happen on the way: ``kill_manager_at`` (SIGKILL, then the same command again,
+which restarts from the recorder), ``restart_player_at`` (SIGKILL player 1, then start it afresh);
+``partition`` is applied by the partitioned host itself (its transport, or the terrain manager's
+``--partition``).
 """
 
 from __future__ import annotations
@@ -25,15 +34,24 @@ from typing import Any
 
 from dynfx.errors import UserError
 from dynfx.exercise.capture import CaptureTap, pdu_type_names, write_pcap
-from dynfx.exercise.host import RECONCILE_S, ExerciseHost
+from dynfx.exercise.convergence import (
+    MAX_WAIT_S,
+    STATUS_PERIOD_S,
+    TERRAIN_MANAGER,
+    Decision,
+    HostStatus,
+    convergence_doc,
+    deadline,
+    decide,
+    read_status,
+)
+from dynfx.exercise.host import ExerciseHost
 from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
 from dynfx.exercise.report import traffic_summary, write_report
 from dynfx.exercise.verdict import Gathered, report_doc
 from dynfx.explosions.form import ExplodableForm
 
 SETTLE_S = 8.0
-QUIET_S = 3 * RECONCILE_S  # the terrain must be unchanged this long before the exercise ends
-MAX_EXTRA_S = 40.0
 STOP_TIMEOUT_S = 10.0
 
 
@@ -57,6 +75,7 @@ class Exercise:
     settle_s: float = SETTLE_S
     progress: Any = None  # callable(str) for progress lines
     processes: list[Process] = field(default_factory=list)
+    max_wait_s: float = MAX_WAIT_S  # past the settle time, waiting for convergence
 
     def __post_init__(self) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
@@ -72,6 +91,14 @@ class Exercise:
         self._stopped_firing = False
         self._done = False
         self._extending = False
+        self._killed_manager = False
+        self._restarted_player = False
+        self._checked_at = -1e18
+        self._busy_until: float | None = None  # the last check that saw a missile in flight
+        self.decision: Decision | None = None
+        self.statuses: tuple[HostStatus | None, dict[str, HostStatus | None]] = (None, {})
+        self.convergence: dict[str, Any] = {}
+        self.faults_done: list[dict[str, Any]] = []
         self.ended_at: float | None = None
         self.processes = [self._terrain_manager()] + [
             self._player(i) for i in range(self.plan.players)
@@ -106,7 +133,15 @@ class Exercise:
             str(self.out / "hosts" / "terrain-manager.json"),
             "--tap",
             "{}:{}".format(*self.plan.tap),
+            "--status",
+            str(self._status_path(TERRAIN_MANAGER)),
         ]
+        plan = self.plan
+        if plan.loss or plan.duplication or plan.reorder:  # faults on its receive side too
+            argv += ["--loss", repr(plan.loss), "--duplication", repr(plan.duplication)]
+            argv += ["--reorder", repr(plan.reorder), "--fault-seed", str(plan.seed * 1000 + 1)]
+        if plan.partition is not None and plan.partition[0] == TERRAIN_MANAGER:
+            argv += ["--partition", f"{plan.partition[1]!r}:{plan.partition[2]!r}"]
         if self.plan.ground_file is not None:  # the same ground bits as every other host
             argv += ["--terrain", self.plan.ground_file]
         else:
@@ -135,17 +170,72 @@ class Exercise:
                 str(i),
                 "--summary",
                 str(summary),
+                "--status",
+                str(self._status_path(f"player-{i + 1}")),
             ],
             summary,
             self.out / "hosts" / f"player-{i + 1}.log",
         )
 
-    def _start(self, p: Process) -> None:
-        log = p.log.open("wb")
+    def _status_path(self, name: str) -> Path:
+        return self.out / "hosts" / f"{name}.status.json"
+
+    def _start(self, p: Process, again: bool = False) -> None:
+        log = p.log.open("ab" if again else "wb")
         env = dict(os.environ, DYNFX_EXERCISE_T0=repr(self.epoch))
         p.popen = subprocess.Popen(p.argv, stdout=log, stderr=subprocess.STDOUT, env=env)
         p.started_at = self.elapsed()
         self._say(f"{self.elapsed():6.1f} s  {p.name} started (pid {p.popen.pid})")
+
+    def _kill_and_restart(self, p: Process, what: str, extra: tuple[str, ...] = ()) -> None:
+        """SIGKILL ``p`` (a crash: nothing written on the way out) and start it again at once."""
+        if p.popen is None:
+            return
+        p.popen.send_signal(signal.SIGKILL)
+        p.popen.wait()
+        now = self.elapsed()
+        self._say(f"{now:6.1f} s  {p.name} killed (SIGKILL); {what}")
+        self.faults_done.append({"at_s": round(now, 3), "host": p.name, "fault": what})
+        p.argv = [a for a in p.argv if a not in extra] + list(extra)
+        self._start(p, again=True)
+
+    def _inject(self, now: float) -> None:
+        """The plan's process faults, each once, when their time comes."""
+        plan = self.plan
+        if (
+            plan.kill_manager_at is not None
+            and not self._killed_manager
+            and now >= plan.kill_manager_at
+        ):
+            self._killed_manager = True
+            self._kill_and_restart(self.processes[0], "restarted from the recorder")
+        if (
+            plan.restart_player_at is not None
+            and not self._restarted_player
+            and now >= plan.restart_player_at
+        ):
+            self._restarted_player = True
+            p = self.processes[1 + plan.restarted_player]
+            if p.popen is None:  # a lone player that has not joined yet
+                self._say(f"{now:6.1f} s  {p.name} not restarted: it has not started yet")
+                self.faults_done.append({"at_s": round(now, 3), "host": p.name,
+                                         "fault": "not restarted: not started yet"})  # fmt: skip
+            else:
+                self._kill_and_restart(p, "started afresh (empty terrain)", ("--restarted",))
+
+    # ----- the side channel -------------------------------------------------------------------
+    def read_statuses(self) -> tuple[HostStatus | None, dict[str, HostStatus | None]]:
+        """Every host's latest believable status: the terrain manager's, then the others' (a file
+        left by a killed process, or none yet, is None)."""
+
+        def status(p: Process) -> HostStatus | None:
+            if p.popen is None or p.popen.poll() is not None:
+                return None
+            return read_status(self._status_path(p.name), pid=p.popen.pid)
+
+        hosts = {p.name: status(p) for p in self.processes[1:]}
+        hosts[self.host.name] = self.host.status()
+        return status(self.processes[0]), hosts
 
     def _say(self, text: str) -> None:
         if self.progress is not None:
@@ -175,21 +265,55 @@ class Exercise:
         if not self._late_started and now >= self.plan.late_join_at:
             self._late_started = True
             self._start(self.processes[-1])
+        self._inject(now)
         end = self.plan.duration_s + self.settle_s
-        if now >= end:
-            # a missile launched just before firing stopped may still be in the air, and a crater it
-            # makes must reach every host: wait for the sky to clear and the terrain to be quiet for
-            # a few reconciliation periods (at most MAX_EXTRA_S longer)
-            busy = self.host.missiles_in_flight() > 0 or now - self.host.last_change < QUIET_S
-            if busy and now < end + MAX_EXTRA_S:
-                if not self._extending:
-                    self._extending = True
-                    self._say(f"{now:6.1f} s  waiting for missiles in flight and a quiet terrain")
-                return True
-            self._done = True
-            self.ended_at = now
+        if now < end or now - self._checked_at < STATUS_PERIOD_S:
+            return True
+        # end on evidence: every host holds the terrain manager's terrain and reconciled after
+        # its last change (a missile still in the air, a crater made at the last moment, a host
+        # that missed it: all keep the exercise going, at most max_wait_s longer)
+        self._checked_at = now
+        manager, hosts = self.statuses = self.read_statuses()
+        self.decision = decide(manager, hosts)
+        if self.decision.done:
+            self._finish(now, "converged")
             return False
+        if self.decision.busy:
+            self._busy_until = now
+        if now >= deadline(end, self._busy_until, self.max_wait_s):
+            self._say(
+                f"{now:6.1f} s  gave up waiting for convergence ({self.max_wait_s:g} s past the "
+                "settle time or the last missile's landing): " + self.decision.describe()
+            )
+            self._finish(now, "timeout")
+            return False
+        if not self._extending:
+            self._extending = True
+            self._say(
+                f"{now:6.1f} s  waiting until every host holds the terrain manager's terrain "
+                f"({self.decision.describe()})"
+            )
         return True
+
+    def _finish(self, now: float, how: str) -> None:
+        self._done = True
+        self.ended_at = now
+        manager, hosts = self.statuses
+        assert self.decision is not None
+        self.convergence = convergence_doc(
+            self.decision,
+            manager,
+            hosts,
+            ended=how,
+            settle_end=self.plan.duration_s + self.settle_s,
+            ended_at=now,
+        )
+        self.convergence["faults"] = self.faults_done
+        if how == "converged":
+            self._say(
+                f"{now:6.1f} s  every host holds the terrain manager's terrain; worst "
+                f"{self.convergence['worst_after_last_change_s']:.2f} s after its last change"
+            )
 
     def run_headless(self) -> None:
         """No view: pump the view host and the tap until the end."""
@@ -207,12 +331,12 @@ class Exercise:
         for p in self.processes:
             if p.popen is not None and p.popen.poll() is None:
                 p.popen.send_signal(signal.SIGTERM)
-        deadline = time.monotonic() + STOP_TIMEOUT_S
+        until = time.monotonic() + STOP_TIMEOUT_S
         for p in self.processes:
             if p.popen is None:
                 continue
             try:
-                p.popen.wait(timeout=max(0.1, deadline - time.monotonic()))
+                p.popen.wait(timeout=max(0.1, until - time.monotonic()))
             except subprocess.TimeoutExpired:
                 p.popen.kill()
                 p.popen.wait()
@@ -232,6 +356,7 @@ class Exercise:
             view=self.host.summary(),
             t0=self.t0,
             ended_at=self.ended_at or self.elapsed(),
+            convergence=self.convergence or None,
         )
         datagrams = self.tap.datagrams
         write_pcap(datagrams, self.out / "traffic.pcap", self.epoch)

@@ -22,6 +22,8 @@ from dynfx.terrain.world import World
 #: The site ID every dynfx host of an exercise uses; host IDs are 1 (terrain manager), 2.. players.
 SITE = 1
 TERRAIN_MANAGER_HOST = 1
+#: the receivers' reordering holds a datagram back 25-75 ms (half to one and a half of this)
+REORDER_DELAY_S = 0.05
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,12 @@ class ExercisePlan:
     origin: tuple[float, float, float] = ORIGIN  # the local frame's origin: lat, lon, alt
     terrain: str = "flat"  # what the ground was made from (a DEM's path, "default", "flat")
     ground_file: str | None = None  # the ground every host loads (World.save); None: flat
+    # faults beyond the receivers' loss, duplication and reordering (docs/exercise.md, "Faults")
+    partition: tuple[str, float, float] | None = None  # host name, start s, seconds cut off
+    kill_manager_at: float | None = (
+        None  # SIGKILL the terrain manager, restart it from its recorder
+    )
+    restart_player_at: float | None = None  # SIGKILL player-1, start it afresh (empty terrain)
 
     def world(self) -> World:
         """The exercise's world: the saved ground, or level ground at the origin."""
@@ -70,6 +78,22 @@ class ExercisePlan:
             v = getattr(self, name)
             if not 0.0 <= v < 1.0:
                 raise UserError(f"--{name} must be a fraction in [0, 1), got {v}")
+        if self.partition is not None:
+            name, start, seconds = self.partition
+            if name not in self.host_names():
+                raise UserError(
+                    f"--partition: no host {name!r} (the hosts are {', '.join(self.host_names())})"
+                )
+            if not (start >= 0 and seconds > 0):
+                raise UserError(
+                    f"--partition {name}:{start:g}:{seconds:g}: START must be >= 0 and SECONDS > 0"
+                )
+        for flag, at in (
+            ("--kill-manager-at", self.kill_manager_at),
+            ("--restart-player-at", self.restart_player_at),
+        ):
+            if at is not None and not at > 0:
+                raise UserError(f"{flag} must be > 0 seconds, got {at:g}")
         if self.transport not in ("unicast", "broadcast", "multicast"):
             raise UserError(
                 f"--transport must be unicast, broadcast or multicast, not {self.transport}"
@@ -135,6 +159,22 @@ class ExercisePlan:
     def late_player(self) -> int:
         return self.players - 1
 
+    @property
+    def restarted_player(self) -> int:
+        """The player ``restart_player_at`` restarts: the first (the late joiner only when alone)."""
+        return 0
+
+    def host_names(self) -> list[str]:
+        """Every host's name, as the report and ``--partition`` call them."""
+        return ["terrain-manager"] + [f"player-{i + 1}" for i in range(self.players)] + ["view"]
+
+    def cut_off(self, name: str, t: float) -> bool:
+        """Whether host ``name`` is partitioned away at ``t`` seconds since the start."""
+        if self.partition is None or self.partition[0] != name:
+            return False
+        _, start, seconds = self.partition
+        return start <= t < start + seconds
+
     # ----- files ---------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -147,6 +187,9 @@ class ExercisePlan:
         d["targets"] = tuple(Target.from_json(t) for t in d.get("targets", []))
         if "origin" in d:
             d["origin"] = tuple(float(v) for v in d["origin"])
+        if d.get("partition") is not None:
+            name, start, seconds = d["partition"]
+            d["partition"] = (str(name), float(start), float(seconds))
         return cls(**d)
 
     def save(self, path: Path) -> Path:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dynfx.dis.enums import Appearance, ObjectType
+from dynfx.exercise.convergence import dump_record_keys, record_differences
 from dynfx.exercise.plan import ExercisePlan
 
 #: The verdict's checks, in the order the report lists them.
@@ -24,6 +25,7 @@ CRATERS_MADE = "craters made"
 TARGETS_EXPLODED = "targets exploded"
 EXPLOSIONS_IDENTICAL = "explosion fragments identical on every host"
 GROUND_IDENTICAL = "ground (height field) identical on every host"
+CONVERGED_ON_EVIDENCE = "every host reconciled after the terrain manager's last change"
 
 #: Explosions first seen later than this many seconds before the end are not compared: a missile
 #: launched just before firing stopped may land while the processes are being stopped.
@@ -43,6 +45,8 @@ class Gathered:
     view : the battlefield view's summary.
     t0 : the exercise's start on the monotonic clock the hosts' ``joined_at`` are read on.
     ended_at : seconds since the start when the exercise ended.
+    convergence : how it ended (:func:`dynfx.exercise.convergence.convergence_doc`), None when
+        the stopping rule never ran (the exercise was cut short).
     """
 
     tm_dump: Mapping[str, Any] | None
@@ -52,6 +56,7 @@ class Gathered:
     view: Mapping[str, Any]
     t0: float
     ended_at: float
+    convergence: Mapping[str, Any] | None = None
 
 
 def _records(dump: Mapping[str, Any] | None) -> list[Mapping[str, Any]]:
@@ -91,6 +96,7 @@ def terrain_manager_host(
         "pdus_sent": _total(tm, "pdus_out"),
         "pdus_received": _total(tm, "pdus_in"),
         "stats": tm.get("stats", {}),
+        "faults": tm.get("faults", {}),
     }
 
 
@@ -134,11 +140,15 @@ class ExplosionComparison:
 
 
 def _from_start(hosts: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
-    """The hosts that were there from the start and reported (players and the view)."""
+    """The hosts that were there from the start and reported (players and the view); a player
+    restarted afresh is not: it cannot have seen what exploded before its restart."""
     return [
         h
         for h in hosts
-        if h["name"] != TERRAIN_MANAGER and not h.get("late") and not h.get("missing")
+        if h["name"] != TERRAIN_MANAGER
+        and not h.get("late")
+        and not h.get("missing")
+        and not h.get("restarted")
     ]
 
 
@@ -197,9 +207,11 @@ def verdict(
     craters: int,
     explosions: ExplosionComparison,
     loss: float,
+    converged: bool = False,
 ) -> dict[str, bool]:
     """The exercise's checks. With loss a host may miss a Detonation PDU (events are not repaired):
-    then only the hosts that heard an explosion are compared."""
+    then only the hosts that heard an explosion are compared. ``converged``: the stopping rule
+    ended the exercise on evidence (not on its time limit)."""
     return {
         TERRAIN_IDENTICAL: terrain_identical(tm_digest, digests),
         LATE_JOINER_CONVERGED: bool(late.get("converged")),
@@ -207,7 +219,27 @@ def verdict(
         TARGETS_EXPLODED: len(explosions.digests) > 0,
         EXPLOSIONS_IDENTICAL: explosions.identical and (explosions.every_host_saw_all or loss > 0),
         GROUND_IDENTICAL: ground_identical(heightfield_digests or {}),
+        CONVERGED_ON_EVIDENCE: converged,
     }
+
+
+def terrain_differences(
+    tm_dump: Mapping[str, Any] | None, hosts: Sequence[Mapping[str, Any]]
+) -> dict[str, dict[str, list[list[int]]]]:
+    """Per host whose terrain is not the terrain manager's: the records (site, host, object ID,
+    sequence number) it lacks, holds at another sequence number, or holds that the manager has
+    not (:func:`dynfx.exercise.convergence.record_differences`)."""
+    tm = dump_record_keys(tm_dump)
+    tm_digest = (tm_dump or {}).get("digest")
+    out = {}
+    for h in hosts:
+        if h["name"] == TERRAIN_MANAGER or h.get("terrain_digest") == tm_digest:
+            continue
+        if h.get("missing"):
+            out[h["name"]] = {"lacks": [list(k) for k in tm], "stale": [], "extra": []}
+        else:
+            out[h["name"]] = record_differences(tm, h.get("matrix_records") or [])
+    return out
 
 
 def ground_identical(digests: Mapping[str, str]) -> bool:
@@ -227,6 +259,9 @@ def exercise_settings(plan: ExercisePlan, settle_s: float) -> dict[str, Any]:
         "loss": plan.loss,
         "duplication": plan.duplication,
         "reorder": plan.reorder,
+        "partition": "none" if plan.partition is None else "{}:{:g}:{:g}".format(*plan.partition),
+        "kill_manager_at_s": plan.kill_manager_at,
+        "restart_player_at_s": plan.restart_player_at,
         "late_join_at_s": plan.late_join_at,
         "targets": len(plan.targets),
         "cloud_file": plan.cloud_file or "(default cloud)",
@@ -250,6 +285,10 @@ def report_doc(
     ground = {h["name"]: h.get("heightfield_digest", "") for h in hosts}
     explosions = compare_explosions(hosts, gathered.ended_at - EXPLOSION_GRACE_S)
     late = late_joiner(hosts, tm_digest, gathered.t0)
+    differences = terrain_differences(gathered.tm_dump, hosts)
+    for h in hosts:
+        h.pop("matrix_records", None)  # the differences name what matters
+    convergence = dict(gathered.convergence or {"ended": "not run", "converged": False})
     return {
         "exercise": exercise_settings(plan, settle_s),
         "verdict": verdict(
@@ -260,6 +299,7 @@ def report_doc(
             craters=craters,
             explosions=explosions,
             loss=plan.loss,
+            converged=bool(convergence.get("converged")),
         ),
         "terrain": {
             "manager_digest": tm_digest,
@@ -267,7 +307,9 @@ def report_doc(
             "heightfield_digests": ground,
             "craters": craters,
             "world": {"origin": list(plan.origin), "source": plan.terrain},
+            "differences": differences,
         },
+        "convergence": convergence,
         "explosions": {k: sorted(v) for k, v in explosions.digests.items()},
         "explosions_missed": explosions.missed,
         "hosts": hosts,
@@ -284,6 +326,7 @@ def report_doc(
 
 
 __all__ = [
+    "CONVERGED_ON_EVIDENCE",
     "CRATERS_MADE",
     "EXPLOSIONS_IDENTICAL",
     "GROUND_IDENTICAL",
@@ -300,6 +343,7 @@ __all__ = [
     "late_joiner",
     "report_doc",
     "terrain_identical",
+    "terrain_differences",
     "terrain_manager_host",
     "verdict",
 ]

@@ -2,8 +2,11 @@
 
 Tests (and in-process exercises) join a terrain manager and players exactly as UDP would: a
 datagram to ``None`` reaches every other node, one to an address reaches that node. Each link
-direction may have its own :class:`dynfx.netsim.faults.FaultSpec`. Time only moves when :meth:`run`
-moves it, to the next delivery or timer, so a run is exact and reproducible.
+direction may have its own :class:`dynfx.netsim.faults.FaultSpec`, and each node one for all it
+receives (:meth:`SimNet.set_inbound`: receiver-side faults, as :mod:`dynfx.net.faulty` applies them
+to a real socket). Time only moves when :meth:`run` moves it, to the next delivery or timer, so a
+run is exact and reproducible. :meth:`SimNet.crash` takes a node away as SIGKILL would: what it
+had sent that is still on the way and what is on the way to it are lost with it.
 
 Two hooks let a test or a benchmark watch or steer the wire without reaching inside: ``send_tap``
 sees each datagram once, as its engine hands it over (``dst`` ``None`` for a broadcast); ``drop``
@@ -40,6 +43,7 @@ class SimNet:
         self.nodes: dict[Addr, Engine] = {}
         self.default = FaultInjector(faults or FaultSpec())
         self.links: dict[tuple[Addr, Addr], FaultInjector] = {}
+        self.inbound: dict[Addr, FaultInjector] = {}
         self._queue: list[tuple[float, int, bytes, Addr, Addr]] = []
         self._n = 0
         self.delivered = 0
@@ -62,14 +66,28 @@ class SimNet:
     def remove(self, addr: Addr) -> None:
         self.nodes.pop(addr, None)
 
+    def crash(self, addr: Addr) -> None:
+        """Remove ``addr`` at once, with every datagram still queued from it or to it."""
+        self.nodes.pop(addr, None)
+        kept = [q for q in self._queue if q[3] != addr and q[4] != addr]
+        if len(kept) != len(self._queue):
+            heapq.heapify(kept)
+            self._queue = kept
+
     def set_link(self, src: Addr, dst: Addr, spec: FaultSpec) -> None:
         self.links[(src, dst)] = FaultInjector(spec)
+
+    def set_inbound(self, dst: Addr, spec: FaultSpec) -> FaultInjector:
+        """Faults on everything ``dst`` receives (a link's own faults come first); returns the
+        injector, whose counters say what it did."""
+        inj = self.inbound[dst] = FaultInjector(spec)
+        return inj
 
     def _post(self, data: bytes, src: Addr, dst: Addr) -> None:
         if self.drop is not None and self.drop(self.now, src, dst, data):
             self.dropped += 1
             return
-        inj = self.links.get((src, dst), self.default)
+        inj = self.links.get((src, dst)) or self.inbound.get(dst) or self.default
         for t in inj.schedule(self.now):
             self._n += 1
             heapq.heappush(self._queue, (t + self.latency, self._n, data, src, dst))

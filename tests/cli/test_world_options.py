@@ -88,7 +88,10 @@ def _bad_inputs(tmp: Path) -> list[tuple[list[str], tuple[str, ...]]]:
     locked.write_bytes((Path(__file__).parent / "conftest.py").read_bytes())
     locked.chmod(0)
     return [
-        (["--terrain", str(no_crs_tif(tmp / "nocrs.tif"))], ("nocrs.tif", "no coordinate reference system")),
+        (
+            ["--terrain", str(no_crs_tif(tmp / "nocrs.tif"))],
+            ("nocrs.tif", "no coordinate reference system"),
+        ),
         (["--origin", "40.0", "-100.0"], ("outside",)),
         (["--extent", "50000"], ("50000",)),
         (["--terrain", str(text)], ("notes.txt",)),

@@ -27,6 +27,15 @@ Timing: llvmpipe renders asynchronously, so frames are timed in segments that en
 of the frame (which waits for the rendering); the read-back is part of every contender's time.
 Prints one JSON document. ``--full`` runs more frames, a finer 10 frames/s search and 1280x720
 (the default size too); ``--size`` overrides.
+
+``--battlefield`` measures only the exercise's clouds view (the battlefield's overview of the flat
+10 km world: its ground, its sky and 50 clouds drifting in the thesis's wind cells), before and
+after the natural sky, in one run and one window: ``before`` is 50 copies of the default
+40-puff cloud (normal, depth 3), lit the thesis's way, over a one-colour ground with a flat sky;
+then the grass-and-soil ground texture, the sky dome, and the natural fair-weather field
+(50 varied cumulus, shaded by height and sun side) are added one at a time. The four are
+measured in turn, round after round (``--rounds``), and each keeps the median of its rounds, so
+that a busy machine slows them alike.
 """
 
 from __future__ import annotations
@@ -40,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from common import open_offscreen
+from common import machine, open_offscreen
 
 THESIS = [  # puffs, rows, depth, still frames/s, worst frames/s driving through (Table 5)
     (1, 1, 1, 20.0, 10.0),
@@ -228,12 +237,157 @@ class Bench:
         }
 
 
+class BattlefieldView:
+    """The exercise's clouds view, piece by piece (see the module's doc, ``--battlefield``)."""
+
+    STAGES = ("before", "ground_texture", "sky", "natural_clouds")
+
+    def __init__(self, base: Any) -> None:
+        from dynfx.clouds.atmosphere import Atmosphere
+        from dynfx.clouds.cloudfile import CloudDesign
+        from dynfx.clouds.distributions import Distribution
+        from dynfx.clouds.presets import fair_weather_field
+        from dynfx.terrain.heightfield import HeightField
+        from dynfx.viewer.battlefield import GRID_COLOR, unlit
+        from dynfx.viewer.director import overview
+        from dynfx.viewer.puffs import PuffField
+        from dynfx.viewer.sky import SkyNode
+        from dynfx.viewer.terrain_node import DETAIL_FLAT, TerrainNode, add_sun, set_detail
+        from dynfx.winds.scenario import scenario_for
+
+        self.base = base
+        self.atmosphere = Atmosphere()
+        self.set_detail = set_detail
+        self.detail_on = DETAIL_FLAT
+        base.camLens.setNearFar(1.0, 60_000.0)
+        shot = overview((5000.0, 5000.0))
+        base.camera.setPos(*shot.pos)
+        base.camera.lookAt(*shot.look)
+        self.eye = np.array(shot.pos)
+        ground = HeightField.flat(0.0, 0.0, 10_000.0, 10_000.0)
+        lit = base.render.attachNewNode("lit")
+        add_sun(base.render, lit)
+        self.terrain = TerrainNode(
+            lit,
+            ground,
+            flat_colour=unlit(self.atmosphere.ground_color),
+            grid_color=(*GRID_COLOR, 0.8),
+        )
+        self.sky = SkyNode(base, (0.33, -0.47, 0.82), self.atmosphere)
+        old = CloudDesign(puff_count=40, scale=60.0).with_distribution(Distribution.NORMAL, depth=3)
+        new = fair_weather_field()
+        self.designs = {"old": old, "new": new}
+        self.scenarios = {k: scenario_for(d, None, seed=1) for k, d in self.designs.items()}
+        self.states = {k: sc.state for k, sc in self.scenarios.items()}
+        self.fields = {}
+        for k, sc in self.scenarios.items():
+            f = PuffField(base.render, sc.puffs.total_puffs, camera=base.camera)
+            f.set_material(self.designs[k].material, self.designs[k].light)
+            self.fields[k] = f
+        self._centres = {
+            k: np.empty((sc.puffs.total_puffs, 3), np.float32) for k, sc in self.scenarios.items()
+        }
+        from panda3d.core import PNMImage
+
+        self._img = PNMImage()
+
+    def stage(self, name: str) -> None:
+        n = self.STAGES.index(name)
+        self.set_detail(self.terrain.root, self.detail_on if n >= 1 else (0.0, 1.0, 1.0, 0.0))
+        if n >= 2:
+            self.sky.root.show()
+        else:
+            self.sky.root.hide()
+        self.clouds = "new" if n >= 3 else "old"
+        self.fields["old" if n >= 3 else "new"].nodepath.hide()
+        self.fields[self.clouds].nodepath.show()
+
+    def frame(self, dt: float = 1.0 / 30.0) -> None:
+        """One frame as the battlefield draws it: the wind step, the fog, the puffs' upload."""
+        from dynfx.viewer.atmosphere import apply_atmosphere
+        from dynfx.winds.population import step
+
+        k = self.clouds
+        sc = self.scenarios[k]
+        self.states[k] = step(sc.params, self.states[k], dt)
+        apply_atmosphere(self.base, self.atmosphere, float(self.eye[2]))
+        p = sc.puffs
+        p.centres(self.states[k].position, out=self._centres[k])
+        if k == "new":
+            self.fields[k].update(self._centres[k], p.sizes, shades=p.shades, normals=p.normals)
+        else:  # the old battlefield: no shades, no normals
+            self.fields[k].update(self._centres[k], p.sizes)
+        self.base.graphicsEngine.renderFrame()
+
+    def measure(self, name: str, frames: int) -> tuple[float, float]:
+        """Wall and CPU milliseconds per frame of ``frames`` frames (the last waits for the
+        renderer: a read-back)."""
+        self.stage(name)
+        for _ in range(3):
+            self.frame()
+        self.base.win.getScreenshot(self._img)
+        t0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(frames):
+            self.frame()
+        self.base.win.getScreenshot(self._img)
+        return (
+            (time.perf_counter() - t0) * 1000.0 / frames,
+            (time.process_time() - c0) * 1000.0 / frames,
+        )
+
+
+def battlefield(base: Any, frames: int, rounds: int) -> dict[str, Any]:
+    view = BattlefieldView(base)
+    runs: dict[str, list[tuple[float, float]]] = {s: [] for s in view.STAGES}
+    for _ in range(rounds):
+        for s in view.STAGES:
+            runs[s].append(view.measure(s, frames))
+    out: dict[str, Any] = {}
+    for s, vals in runs.items():
+        wall = sorted(v[0] for v in vals)
+        cpu = sorted(v[1] for v in vals)
+        out[s] = {
+            "frame_ms_median": round(wall[len(wall) // 2], 1),
+            "frame_ms_range": [round(wall[0], 1), round(wall[-1], 1)],
+            "cpu_ms_per_frame_median": round(cpu[len(cpu) // 2], 1),
+            "fps_median": round(1000.0 / wall[len(wall) // 2], 2),
+        }
+    before = out["before"]["frame_ms_median"]
+    out["after_over_before"] = round(out["natural_clouds"]["frame_ms_median"] / before, 3)
+    out["puffs"] = {k: sc.puffs.total_puffs for k, sc in view.scenarios.items()}
+    out["clouds"] = {k: sc.puffs.clouds for k, sc in view.scenarios.items()}
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="more frames, finer search")
     ap.add_argument("--size", default="1280x720", help="window size WxH (default 1280x720)")
+    ap.add_argument(
+        "--battlefield",
+        action="store_true",
+        help="only the exercise's clouds view, before and after the natural sky",
+    )
+    ap.add_argument("--frames", type=int, default=30, help="--battlefield: frames a measurement")
+    ap.add_argument("--rounds", type=int, default=5, help="--battlefield: rounds of the four")
     args = ap.parse_args(argv)
     w, h = (int(v) for v in args.size.lower().split("x"))
+    if args.battlefield:
+        base = open_offscreen((w, h), near=1.0, far=60_000.0)
+        gsg = base.win.getGsg()
+        doc = {
+            "bench": "clouds --battlefield",
+            "renderer": f"{gsg.getDriverVendor()} {gsg.getDriverRenderer()} {gsg.getDriverVersion()}",
+            "size": [w, h],
+            "frames": args.frames,
+            "rounds": args.rounds,
+            "machine": machine(),
+            "view": battlefield(base, args.frames, args.rounds),
+        }
+        base.destroy()
+        json.dump(doc, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0
     still, drive, segment = (60, 120, 6) if args.full else (12, 36, 6)
     limit, steps = (819_200, 4) if args.full else (204_800, 1)
     base = open_offscreen((w, h))

@@ -99,3 +99,36 @@ def test_texture_to_a_path_it_cannot_write_is_one_line(
     (tmp_path / "f").write_text("x")
     path = tmp_path if where == "folder" else tmp_path / "f" / "puff.png"
     one_line_error(cli("cloud", "texture", str(path)), str(path))
+
+
+def test_preset_writes_a_natural_cloud_that_puffs_reads(
+    tmp_path: Path, cli: Callable[..., Any], help_of: Callable[..., str]
+) -> None:
+    text = help_of("cloud", "preset")
+    assert "cumulus_humilis" in text and "fair_weather" in text
+    out = tmp_path / "cu.json"
+    r = cli("cloud", "preset", "cumulus_congestus", "-o", str(out), "--seed", "3")
+    assert r.returncode == 0 and r.stdout.strip() == str(out)
+    d = cf.load(out)
+    assert d.distribution is Distribution.CUMULUS_CONGESTUS and d.seed == 3
+    doc = json.loads(cli("cloud", "puffs", str(out)).stdout)
+    assert doc["distribution"] == "cumulus_congestus" and doc["seed"] == 3
+    assert len({q["size"] for q in doc["puffs"]}) > 10  # natural puffs vary in size
+
+
+def test_preset_refusals(
+    tmp_path: Path,
+    cli: Callable[..., Any],
+    one_line_error: Callable[..., str],
+    usage_error: Callable[..., str],
+) -> None:
+    usage_error(cli("cloud", "preset", "cirrus", "-o", str(tmp_path / "c.json")), "invalid choice")
+    one_line_error(cli("cloud", "preset", "stratocumulus", "-o", str(tmp_path)), "is a folder")
+    one_line_error(
+        cli("cloud", "preset", "stratocumulus", "-o", str(tmp_path / "no" / "c.json")),
+        "does not exist",
+    )
+    one_line_error(
+        cli("cloud", "preset", "stratocumulus", "-o", str(tmp_path / "c.json"), "--seed", "-2"),
+        "--seed must be",
+    )

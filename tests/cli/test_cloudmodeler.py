@@ -74,3 +74,30 @@ def test_bad_options_are_usage_errors(
 
 def test_write_is_required(cli: Callable[..., Any], usage_error: Callable[..., str]) -> None:
     usage_error(cli("cloudmodeler", "--offscreen"), "-w")
+
+
+@pytest.mark.gl
+def test_preset_starts_from_a_natural_cloud_that_w_writes(
+    tmp_path: Path, dynfx: Callable[..., Any], help_of: Callable[..., str]
+) -> None:
+    assert "--preset" in help_of("cloudmodeler")
+    path = cf.save(cf.CloudDesign(puff_count=3), tmp_path / "c.json")
+    r = dynfx("cloudmodeler", "-w", str(path), "--preset", "stratocumulus", "--seed", "2",
+              "--offscreen", "--size", "160x120", "--frames", "3", "--keys", "w")  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    d = cf.load(path)
+    assert d.distribution.value == "stratocumulus" and d.seed == 2 and d.puff_count == 200
+
+
+def test_a_bad_preset_or_seed_is_refused_before_a_window(
+    tmp_path: Path,
+    cli: Callable[..., Any],
+    one_line_error: Callable[..., str],
+    usage_error: Callable[..., str],
+) -> None:
+    w = str(tmp_path / "c.json")
+    usage_error(cli("cloudmodeler", "-w", w, "--preset", "cirrus", "--offscreen"), "invalid choice")
+    one_line_error(
+        cli("cloudmodeler", "-w", w, "--preset", "fair_weather", "--seed", "-1", "--offscreen"),
+        "--seed must be",
+    )

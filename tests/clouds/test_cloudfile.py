@@ -119,7 +119,7 @@ def _bad(tmp_path, mutate) -> str:
             "atmosphere.stratus.top: expected more than bottom",
         ),
         (lambda d: d["material"].__setitem__("alhpa", 0.5), "material.alhpa: unknown field"),
-        (lambda d: d.__setitem__("version", 2), "version 2 is newer than this dynfx reads"),
+        (lambda d: d.__setitem__("version", 3), "version 3 is newer than this dynfx reads"),
         (lambda d: d.pop("version"), "version: missing"),
         (lambda d: d.__setitem__("format", "other"), "format: expected one of dynfx-cloud"),
         (lambda d: d.__setitem__("light", [1]), "light: expected a JSON object {...}, got a list"),

@@ -55,7 +55,7 @@ SCRIPT = textwrap.dedent(
     class Runtime:
         def __init__(self):
             self.host = Host()
-            self.crater = self.exploded = False
+            self.crater = self.exploded = self.burst = False
 
         def elapsed(self):
             return self.host.now
@@ -68,6 +68,14 @@ SCRIPT = textwrap.dedent(
                 h.engine.matrix.apply(Record((1, 1), 1, 1, object_type=ObjectType.CRATER,
                                              location=(4950.0, 5040.0, 0.0), length=(-4.0, 4.0),
                                              width=(-4.0, 4.0), height=(-1.5, 0.0)))
+            if h.now >= 7.0 and not self.burst:
+                self.burst = True  # a detonation on open ground: its dust, from its event ID
+                at = tuple(float(v) for v in h.engine.frame.to_ecef([4950.0, 5040.0, 0.0]))
+                h.blasts.observe(Detonation(firing_entity_id=(1, 60, 1),
+                                            target_entity_id=(0, 0, 0), event_id=(1, 60, 6),
+                                            location=at,
+                                            detonation_result=DetonationResult.GROUND_IMPACT),
+                                 h.now)
             if h.now >= 9.0 and not self.exploded:
                 self.exploded = True
                 hit = tuple(float(v) for v in h.engine.frame.to_ecef([5000.0, 5000.0, 1.0]))
@@ -137,3 +145,12 @@ def test_the_view_draws_the_crater_and_the_fragments_and_counts_them(
     assert counts["fragments"] > 0 and counts["fragment triangles"] > 0
     assert counts["puffs"] > 0
     assert "craters seen 1" in doc["hud"][1] and "explosions 1" in doc["hud"][1]
+
+
+def test_the_view_draws_the_explosions_fire_and_smoke_and_the_ground_burst_dust(
+    run: tuple[Path, dict],
+) -> None:
+    _, doc = run
+    counts = doc["report"]["counts_last"]
+    assert counts["effects"] == 2  # the target's smoke (24 s) and the ground burst's dust (6.6 s)
+    assert counts["effect puffs"] > 40

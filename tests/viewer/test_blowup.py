@@ -71,11 +71,14 @@ def test_shooting_a_model_in_front_explodes_it(tmp_path: Path, shared_data: Path
     last = stats["frames"][-1]["counts"]
     assert last["hits"] == 1 and last["explosions"] == 1 and last["moving fragments"] > 100
     a, b = image(before_png), image(during_png)
-    # where the (black) model was before, most pixels are something else now
-    model = a.sum(axis=2) < 0.15
+    # where the model was before (neither sky nor ground), most pixels are something else now
+    sky = np.array([0.53, 0.70, 0.92])
+    ground = np.median(a[200:].reshape(-1, 3), axis=0)
+    model = (np.abs(a - sky).max(axis=2) > 0.08) & (np.abs(a - ground).max(axis=2) > 0.08)
     model[:60] = False  # not the parameter lines
     model[100:140, 140:180] = False  # not the cross-hair
     assert model.sum() > 500
+    assert (a.sum(axis=2)[model] < 0.15).mean() < 0.05  # lit, not a black silhouette
     changed = np.abs(a - b).sum(axis=2) > 0.1
     assert changed[model].mean() > 0.5
     # the fragments moved away from where they were (the dump holds every corner)

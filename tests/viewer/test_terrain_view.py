@@ -164,7 +164,14 @@ def test_the_ridge_shows_relief_light_and_colour(views: dict[str, dict]) -> None
     ridge, flat = _ground_part(views["ridge"]), _ground_part(views["flat"])
     grey_r, grey_f = ridge.mean(axis=2), flat.mean(axis=2)
     assert grey_r.std() > 0.05, "the lit ridge has a spread of brightness"
-    assert grey_r.std() > 2.0 * grey_f.std(), "far more than the flat world's grid lines give"
+
+    def blocks(grey: np.ndarray) -> np.ndarray:  # 16-pixel means: relief, not the grass's grain
+        h, w = (grey.shape[0] // 16) * 16, (grey.shape[1] // 16) * 16
+        return grey[:h, :w].reshape(h // 16, 16, w // 16, 16).mean(axis=(1, 3))
+
+    assert blocks(grey_r).std() > 2.0 * blocks(grey_f).std(), (
+        "far more than the flat world's grid lines and grass texture give"
+    )
     # colour: the sea in the west is blue, the land green or brown
     blue = ridge[..., 2] > ridge[..., 0] + 0.1
     green = ridge[..., 1] > ridge[..., 2] + 0.05
@@ -173,6 +180,7 @@ def test_the_ridge_shows_relief_light_and_colour(views: dict[str, dict]) -> None
 
 def test_the_flat_world_looks_as_it_did(views: dict[str, dict]) -> None:
     flat = _ground_part(views["flat"])
+    assert flat.mean(axis=2).std() > 0.015  # grass and soil, not one colour
     median = np.median(flat.reshape(-1, 3), axis=0)
     # the atmosphere's ground colour (0.36, 0.42, 0.28), now lit, fogged a little from 2 km up
     assert median[1] > median[0] > median[2]

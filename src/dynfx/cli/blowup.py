@@ -42,6 +42,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="explode the triangles Panda3D draws (default: egg/flt/obj polygons, quads kept)",
     )
     parser.add_argument(
+        "--shadows",
+        action="store_true",
+        help="the sun casts shadows (a shadow map; per-pixel light, slower)",
+    )
+    parser.add_argument(
+        "--no-effects",
+        action="store_true",
+        help="fragments only: no flash, fireball, smoke, dust or scorch mark",
+    )
+    parser.add_argument(
         "--dump-fragments",
         type=Path,
         metavar="PATH.npz",
@@ -78,7 +88,14 @@ def run(args: argparse.Namespace) -> int:
         (m, load_explodable(m, on_warning=warn, keep_quads=not args.triangles), (p[0], p[1], p[2]))
         for m, p in zip(models, positions, strict=True)
     ]
-    tool = BlowupTool(loaded, motion=args.motion, dump_fragments=args.dump_fragments, world=world)
+    tool = BlowupTool(
+        loaded,
+        motion=args.motion,
+        dump_fragments=args.dump_fragments,
+        world=world,
+        shadows=args.shadows,
+        effects=not args.no_effects,
+    )
     status = run_tool(tool, options)
     for event in tool.events:
         print(f"blowup: {event}")

@@ -39,6 +39,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--new", action="store_true", help="start from the default cloud even if FILE exists"
     )
+    from dynfx.clouds.presets import NAMES
+
+    parser.add_argument(
+        "--preset",
+        choices=NAMES,
+        metavar="NAME",
+        help="start from a natural cloud even if FILE exists: " + ", ".join(NAMES),
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        metavar="N",
+        help="with --preset: which cloud of its kind (default 0)",
+    )
     parser.add_argument(
         "--eye",
         type=_eye,
@@ -72,7 +87,14 @@ def run(args: argparse.Namespace) -> int:
     if path.is_dir():
         raise UserError(f"-w {path}: is a folder, expected a cloud file name")
     design = None
-    if path.exists() and not args.new:
+    if args.preset is not None:
+        from dynfx.clouds.cloudfile import MAX_SEED
+        from dynfx.clouds.presets import preset
+
+        if not 0 <= args.seed <= MAX_SEED:
+            raise UserError(f"--seed must be 0..{MAX_SEED}, got {args.seed}")
+        design = preset(args.preset, args.seed)
+    elif path.exists() and not args.new:
         try:
             design = load(path)
         except UserError as exc:

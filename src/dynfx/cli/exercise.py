@@ -314,17 +314,16 @@ def _faults(plan: ExercisePlan) -> list[str]:
 
 
 def default_cloud() -> CloudDesign:
-    """The exercise's cloud when no file is given: 40 puffs of 60 m, normal at depth 3 — under the
-    wind simulator's 50-puff rule that is 50 such clouds, 2000 puffs (the thesis's third scene)."""
-    from dynfx.clouds.cloudfile import CloudDesign
-    from dynfx.clouds.distributions import Distribution
+    """The exercise's sky when no file is given: the fair-weather field, 50 varied cumulus
+    (seeded: different sizes and shapes, bases on one level; docs/clouds.md, "Presets")."""
+    from dynfx.clouds.presets import fair_weather_field
 
-    return CloudDesign(puff_count=40, scale=60.0).with_distribution(Distribution.NORMAL, depth=3)
+    return fair_weather_field()
 
 
 def _clouds(args: argparse.Namespace, seed: int) -> tuple[CloudDesign, Scenario]:
     from dynfx.clouds.cloudfile import load
-    from dynfx.winds.scenario import make_scenario
+    from dynfx.winds.scenario import scenario_for
 
     design = load(args.cloud_file) if args.cloud_file else default_cloud()
     field = None
@@ -332,5 +331,4 @@ def _clouds(args: argparse.Namespace, seed: int) -> tuple[CloudDesign, Scenario]
         from dynfx.winds.weather import load_wind
 
         field = load_wind(args.wind)
-    centers, sizes = design.puffs()
-    return design, make_scenario(centers, sizes, field, seed=seed)
+    return design, scenario_for(design, field, seed=seed)

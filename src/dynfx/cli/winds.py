@@ -124,10 +124,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def build_scenario(args: argparse.Namespace) -> tuple[CloudDesign, Scenario]:
     """The cloud file, the wind field and the initial population the arguments ask for."""
     from dynfx.clouds import cloudfile
-    from dynfx.winds.scenario import make_scenario
+    from dynfx.winds.scenario import scenario_for
 
     design = cloudfile.load(args.file)
-    centers, sizes = design.puffs()
     field = None
     if args.wind is not None:
         from dynfx.winds.weather import WorldMapping, load_wind
@@ -135,8 +134,8 @@ def build_scenario(args: argparse.Namespace) -> tuple[CloudDesign, Scenario]:
         origin = tuple(args.wind_origin) if args.wind_origin else None
         field = load_wind(args.wind, mapping=WorldMapping(scale=args.wind_scale, origin=origin))
     try:
-        scenario = make_scenario(
-            centers, sizes, field, seed=args.seed, lag=args.lag, at=[tuple(a) for a in args.at]
+        scenario = scenario_for(
+            design, field, seed=args.seed, lag=args.lag, at=[tuple(a) for a in args.at]
         )
     except ValueError as exc:
         raise UserError(f"--at: {exc}") from None

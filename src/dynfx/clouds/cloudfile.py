@@ -15,6 +15,11 @@ A JSON document (human-readable, hand-editable)::
 the field (``material.ambient[1]``) and the allowed range; a missing field takes its default, an
 unknown field or a newer version is refused. :func:`save` writes atomically (temporary file in the
 same folder, fsync, rename), so FILE is never left half-written.
+
+Version 2 adds the natural clouds (``distribution.kind`` ``cumulus_humilis``, ``cumulus_congestus``,
+``stratocumulus``, ``fair_weather``; :mod:`dynfx.clouds.natural`) and ``distribution.seed``. A design
+that uses neither is still written as version 1, so the thesis's clouds stay readable by older
+dynfx; a version-2 file read by an older dynfx is refused with "upgrade dynfx".
 """
 
 from __future__ import annotations
@@ -24,16 +29,19 @@ import math
 import os
 import tempfile
 from dataclasses import asdict, dataclass, field, fields, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from dynfx.clouds import natural
 from dynfx.clouds.atmosphere import Atmosphere, StratusLayer
 from dynfx.clouds.distributions import (
     DEPTH_MINIMUM_PUFFS,
     ROWS_RANGE,
+    THESIS_DISTRIBUTIONS,
     DepthRefused,
     Distribution,
     arrange,
@@ -44,7 +52,24 @@ from dynfx.clouds.puff import Light, Material
 from dynfx.errors import UserError
 
 FORMAT = "dynfx-cloud"
-VERSION = 1
+VERSION = 2
+THESIS_VERSION = 1  # what a design of the thesis's distributions alone is written as
+MAX_SEED = 2**31 - 1
+#: clouds in the wind world of a cloud file of at most 50 puffs (thesis IV.D; winds.population)
+FIELD_CLOUDS = 50
+#: heights (metres) of the base's middle puff of natural clouds entering the wind world: one
+#: condensation level, as fair-weather cumulus have
+NATURAL_BASE_M = (1100.0, 1400.0)
+
+# one puff of a cloud in the wind world: centres (p, 3), sizes (p,), shades (p,), outward
+# normals (p, 3), the index of its middle puff (None: the thesis's, p // 2)
+FieldCloud = tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    int | None,
+]
 FORMS = ("sprite", "classic")
 MAX_PUFFS = 100_000
 MAX_SCALE = 10_000.0
@@ -63,17 +88,36 @@ class CloudDesign:
     material: Material = field(default_factory=Material)
     light: Light = field(default_factory=Light)
     atmosphere: Atmosphere = field(default_factory=Atmosphere)
+    seed: int = 0  # natural clouds: which one of their kind (every seed gives another cloud)
+
+    @property
+    def is_natural(self) -> bool:
+        """A natural cloud (:mod:`dynfx.clouds.natural`), not one of the thesis's lattices."""
+        return self.distribution not in THESIS_DISTRIBUTIONS
 
     def grid(self) -> npt.NDArray[np.float64]:
-        """Puff positions in spacing units, build order (see :mod:`dynfx.clouds.distributions`)."""
+        """Puff positions in spacing units, build order (see :mod:`dynfx.clouds.distributions`);
+        a natural cloud's centres in units of the thesis's spacing."""
+        if self.is_natural:
+            return self.natural_cloud().centres / puff_spacing(self.scale)
         return arrange(self.distribution, self.puff_count, self.rows, self.depth)
+
+    def natural_cloud(self) -> natural.NaturalCloud:
+        """The natural cloud's puffs (ValueError for the thesis's distributions)."""
+        return _natural(
+            self.distribution, self.puff_count, self.scale, self.seed, self.rows, self.depth
+        )
 
     def puffs(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Puff centres (n, 3) metres relative to the cloud's centre, and sizes (n,) (radius, metres).
 
         The centre is the middle of the puffs' extent in X, Y and Z, except for the symmetrical normal
-        distribution, whose centre is on its own X axis (rows alternate about it).
+        distribution, whose centre is on its own X axis (rows alternate about it). A natural cloud's
+        puffs vary in size; its centre is the middle of the puffs' spheres' extent.
         """
+        if self.is_natural:
+            cloud = self.natural_cloud()
+            return cloud.centres.copy(), cloud.sizes.copy()
         grid = self.grid()
         centres = grid * puff_spacing(self.scale)
         mid = (centres.min(axis=0) + centres.max(axis=0)) / 2.0
@@ -85,6 +129,9 @@ class CloudDesign:
     def puff_shades(self) -> npt.NDArray[np.float64]:
         """Per-puff brightness (n,): ``material.bottom_shade`` for the lowest puffs, 1 for the
         highest, linear between (Wang's top-to-bottom shading); pass it to ``PuffField.update``."""
+        if self.is_natural:
+            c, s = self.puffs()
+            return natural.height_shades(c, s, self.material.bottom_shade)
         z = self.grid()[:, 2]
         span = float(z.max() - z.min())
         if span <= 0:
@@ -92,6 +139,59 @@ class CloudDesign:
         b = self.material.bottom_shade
         out: npt.NDArray[np.float64] = b + (1.0 - b) * (z - z.min()) / span
         return out
+
+    def puff_normals(self) -> npt.NDArray[np.float64]:
+        """Each puff's outward direction in its cloud (n, 3) for ``PuffField.update(normals=)``:
+        the renderer lights the side of a natural cloud that faces the sun. Zero for the thesis's
+        distributions (each puff lit alone, as the thesis's were)."""
+        if self.is_natural:
+            return natural.cloud_normals(*self.puffs())
+        return np.zeros((self.puff_count, 3))
+
+    def field_clouds(self, seed: int = 0) -> list[FieldCloud]:
+        """The clouds this design puts in the wind world (``dynfx.winds.scenario``), seeded.
+
+        The thesis's distributions: this one cloud (the wind world copies it, its 50-puff rule).
+        A fair-weather field: 50 cumulus of varied kinds and sizes. Another natural cloud: 50 of its
+        kind, each another seed, its puff count varied by up to 30 %, at most 50 puffs each (the
+        thesis's limit; a bigger cloud keeps its volume with fewer, larger puffs).
+        """
+        if not self.is_natural:
+            c, s = self.puffs()
+            return [(c, s, self.puff_shades(), self.puff_normals(), None)]
+        rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, self.seed, 0xF1E1D])
+        if self.distribution is Distribution.FAIR_WEATHER:
+            members = natural.fair_weather_members(
+                FIELD_CLOUDS, self.scale, int(rng.integers(MAX_SEED))
+            )
+        else:
+            members = []
+            limit = natural.MEMBER_PUFF_LIMIT
+            for _ in range(FIELD_CLOUDS):
+                n = max(1, int(round(self.puff_count * rng.uniform(0.7, 1.3))))
+                scale = self.scale * rng.uniform(0.85, 1.15)
+                if n > limit:
+                    scale *= (n / limit) ** (1.0 / 3.0)
+                    n = limit
+                variant = replace(self, puff_count=n, scale=scale, seed=int(rng.integers(MAX_SEED)))
+                members.append(variant.natural_cloud())
+        b = self.material.bottom_shade
+        return [
+            (
+                m.centres,
+                m.sizes,
+                natural.height_shades(m.centres, m.sizes, b),
+                natural.cloud_normals(m.centres, m.sizes),
+                m.reference,
+            )
+            for m in members
+        ]
+
+    def spawn_z(self) -> tuple[float, float] | None:
+        """Heights of the clouds' middle puffs entering the wind world: one condensation level for
+        natural clouds (their middle puff is the middle of the base), None for the thesis's
+        (the wind world's own range)."""
+        return NATURAL_BASE_M if self.is_natural else None
 
     def with_count(self, n: int) -> CloudDesign:
         """``n`` puffs in a horizontal row (the modeler's behaviour when the count changes)."""
@@ -104,17 +204,46 @@ class CloudDesign:
 
 
 # ---------------------------------------------------------------------------------- writing
+@lru_cache(maxsize=64)
+def _natural(
+    kind: Distribution, n: int, scale: float, seed: int, rows: int, depth: int
+) -> natural.NaturalCloud:
+    if kind is Distribution.CUMULUS_HUMILIS:
+        return natural.cumulus(n, scale, seed, bands=1.75, squash=0.7)
+    if kind is Distribution.CUMULUS_CONGESTUS:
+        return natural.cumulus(
+            n,
+            scale,
+            seed,
+            bands=2.0,
+            squash=0.8,
+            irregularity=0.2,
+            turrets=3,
+            turret_share=0.5,
+            growth=0.5,
+        )
+    if kind is Distribution.STRATOCUMULUS:
+        return natural.stratocumulus(n, scale, seed, rolls=rows, depth=depth)
+    if kind is Distribution.FAIR_WEATHER:
+        return natural.fair_weather(n, scale, seed)
+    raise ValueError(f"{kind.value} is one of the thesis's distributions, not a natural cloud")
+
+
 def to_dict(design: CloudDesign) -> dict[str, Any]:
     atm = asdict(design.atmosphere)
+    dist: dict[str, Any] = {
+        "kind": design.distribution.value,
+        "rows": design.rows,
+        "depth": design.depth,
+    }
+    thesis_only = not design.is_natural and design.seed == 0
+    if not thesis_only:
+        dist["seed"] = design.seed
     return {
         "format": FORMAT,
-        "version": VERSION,
+        "version": THESIS_VERSION if thesis_only else VERSION,
         "puffs": {"count": design.puff_count, "scale": design.scale, "form": design.form},
-        "distribution": {
-            "kind": design.distribution.value,
-            "rows": design.rows,
-            "depth": design.depth,
-        },
+        "distribution": dist,
         "material": _lists(asdict(design.material)),
         "light": _lists(asdict(design.light)),
         "atmosphere": {
@@ -262,7 +391,7 @@ def from_dict(doc: Any, path: str = "<cloud>") -> CloudDesign:
             "version",
             f"version {version} is newer than this dynfx reads (1..{VERSION}); upgrade dynfx",
         )
-    top.integer("version", VERSION, 1, VERSION)
+    version = top.integer("version", VERSION, 1, VERSION)
 
     p = top.section_of("puffs")
     count = p.integer("count", 1, 1, MAX_PUFFS)
@@ -280,6 +409,11 @@ def from_dict(doc: Any, path: str = "<cloud>") -> CloudDesign:
         check_depth(depth, count)
     except DepthRefused as exc:
         d.fail("distribution.depth", str(exc))
+    if d.has("seed") and version == THESIS_VERSION:
+        d.fail("distribution.seed", "needs version 2 (a natural cloud's seed)")
+    if kind not in THESIS_DISTRIBUTIONS and version == THESIS_VERSION:
+        d.fail("distribution.kind", f"{kind.value} needs version 2 (natural clouds)")
+    seed = d.integer("seed", 0, 0, MAX_SEED)
     d.done()
 
     m = top.section_of("material")
@@ -345,6 +479,7 @@ def from_dict(doc: Any, path: str = "<cloud>") -> CloudDesign:
         material=material,
         light=light,
         atmosphere=atmosphere,
+        seed=seed,
     )
 
 

@@ -39,6 +39,17 @@ class Distribution(StrEnum):
     UNIFORM = "uniform"
     NORMAL = "normal"
     SYMMETRICAL_NORMAL = "symmetrical_normal"
+    # natural clouds built from the distributions above (dynfx.clouds.natural), seeded
+    CUMULUS_HUMILIS = "cumulus_humilis"
+    CUMULUS_CONGESTUS = "cumulus_congestus"
+    STRATOCUMULUS = "stratocumulus"
+    FAIR_WEATHER = "fair_weather"
+
+
+#: the thesis's distributions (a lattice, one puff size); the others are natural clouds
+THESIS_DISTRIBUTIONS = frozenset(
+    {Distribution.ROW, Distribution.UNIFORM, Distribution.NORMAL, Distribution.SYMMETRICAL_NORMAL}
+)
 
 
 class DepthRefused(ValueError):
@@ -145,4 +156,8 @@ def arrange(distribution: Distribution, n: int, rows: int = 1, depth: int = 1) -
         return uniform(n, rows, depth)
     if distribution is Distribution.NORMAL:
         return normal(n, depth)
-    return symmetrical_normal(n, depth)
+    if distribution is Distribution.SYMMETRICAL_NORMAL:
+        return symmetrical_normal(n, depth)
+    raise ValueError(
+        f"{distribution.value} is a natural cloud, not a lattice (dynfx.clouds.natural)"
+    )

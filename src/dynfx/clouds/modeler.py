@@ -6,7 +6,8 @@ keeps an undo stack and writes the cloud file. The viewer only forwards keys and
 
 Appendix A's sequences (``r a +`` raises the red ambient component by 0.1 ...) are kept exactly; the
 stratus-layer controls, which the appendix does not list, live under the ``x`` prefix, and undo is
-``backspace`` (or ``control-z``).
+``backspace`` (or ``control-z``). The natural-cloud presets (:mod:`dynfx.clouds.presets`) are
+``p 1`` … ``p 4``; ``p +`` / ``p -`` show the next / previous cloud of the same kind (its seed).
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from dynfx.clouds import atmosphere as atm
-from dynfx.clouds.cloudfile import CloudDesign, save
+from dynfx.clouds import presets
+from dynfx.clouds.cloudfile import MAX_SEED, CloudDesign, save
 from dynfx.clouds.distributions import DepthRefused, Distribution
 from dynfx.clouds.puff import QUADRANT_NAMES
 
@@ -33,7 +35,29 @@ ZONE_STEP_M = 50.0
 UNDO_KEYS = ("backspace", "control-z")
 UNDO_DEPTH = 100
 
+PRESET_KEYS = {str(i + 1): name for i, name in enumerate(presets.NAMES)}  # p + 1..4
+
 Action = Callable[[CloudDesign, "Modeler"], "CloudDesign | str | None"]
+
+
+class NotNatural(ValueError):
+    """A natural cloud's control asked of one of the thesis's distributions (shown on screen)."""
+
+
+def _preset(name: str) -> Action:
+    # the preset's cloud, material and light; the stratus layer and visibility stay as they are
+    return lambda d, m: replace(presets.preset(name), atmosphere=d.atmosphere)
+
+
+def _variant(step: int) -> Action:
+    def act(d: CloudDesign, m: Modeler) -> CloudDesign:
+        if not d.is_natural:
+            raise NotNatural(
+                "the thesis's distributions have no variants (p 1 ... p 4 loads a natural cloud)"
+            )
+        return replace(d, seed=(d.seed + step) % (MAX_SEED + 1))
+
+    return act
 
 
 def _material(what: str, ch: int, delta: float) -> Action:
@@ -178,6 +202,10 @@ def _build_sequences() -> dict[tuple[str, ...], tuple[str, Action]]:
     for i, f in enumerate(FKEYS):
         seq[("s", f)] = (f"scale {SCALES[i]:g}", _scale(SCALES[i]))
         seq[("c", f)] = (f"{PUFF_COUNTS[i]} puffs", _count(PUFF_COUNTS[i]))
+    for k, name in PRESET_KEYS.items():
+        seq[("p", k)] = (f"preset {name.replace('_', ' ')}", _preset(name))
+    seq[("p", "+")] = ("next cloud of its kind (seed +1)", _variant(1))
+    seq[("p", "-")] = ("previous cloud of its kind (seed -1)", _variant(-1))
     for f, depth in DEPTH_KEYS.items():
         seq[("n", f)] = (f"normal, depth {depth}", _distribution(Distribution.NORMAL, depth))
         seq[("z", f)] = (
@@ -277,7 +305,7 @@ class Modeler:
         before = (self.design, self.battlefield_limits)
         try:
             result = action(self.design, self)
-        except (DepthRefused, atm.LayerHidden) as exc:
+        except (DepthRefused, atm.LayerHidden, NotNatural) as exc:
             return Feedback(f"refused: {exc}", refused=True)
         if isinstance(result, str):
             return Feedback(result)
@@ -303,8 +331,14 @@ class Modeler:
         dist = d.distribution.value.replace("_", " ")
         if d.distribution is Distribution.UNIFORM:
             dist += f", {d.rows} rows"
+        if d.distribution is Distribution.STRATOCUMULUS:
+            dist += f", {d.rows} rolls"
+        if d.is_natural:
+            shape = f"{dist}{f', depth {d.depth}' if d.depth > 1 else ''}, seed {d.seed}"
+        else:
+            shape = f"{dist}, depth {d.depth}"
         lines = [
-            f"puffs {d.puff_count}   scale {d.scale:g} m   {dist}, depth {d.depth}   form {d.form}",
+            f"puffs {d.puff_count}   scale {d.scale:g} m   {shape}   form {d.form}",
             f"material  ambient {rgb(m.ambient)}   diffuse {rgb(m.diffuse)}   opacity {m.alpha:.1f}"
             f"   bottom shade {m.bottom_shade:.1f}   texture alone {'on' if m.texture_only else 'off'}",
             f"sun  ambient {rgb(lt.sun_ambient)}   colour {rgb(lt.sun_color)}   quadrant {QUADRANT_NAMES[lt.quadrant]}",

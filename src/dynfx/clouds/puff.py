@@ -193,6 +193,13 @@ class Light:
         return replace(self, quadrant=(self.quadrant - 1 + step) % 4 + 1)
 
 
+# Natural clouds (a puff given its outward direction in its cloud, dynfx.clouds.natural): how far
+# a surface puff's own normal turns towards that direction, and how much darker the side of the
+# cloud away from the sun is.
+CLOUD_BEND = 0.5
+CLOUD_SHADOW = 0.25
+
+
 def shade(
     normals: npt.ArrayLike,
     view_dirs: npt.ArrayLike,
@@ -200,6 +207,7 @@ def shade(
     light: Light,
     texel: npt.ArrayLike = (1.0, 1.0, 1.0, 1.0),
     height_shade: float = 1.0,
+    cloud_normal: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float64]:
     """The colour (n, 4) of puff surfaces, exactly as the renderers' shaders compute it.
 
@@ -208,6 +216,13 @@ def shade(
     two-sided lighting turns each normal towards the viewer first. The texture then blends in
     (GL_BLEND with a white blend colour): ``C = C_lit (1 - C_tex) + C_tex``, ``A = alpha * A_tex``.
     ``view_dirs`` point from the surface towards the eye.
+
+    ``cloud_normal`` (3,), the puff's outward direction in a natural cloud (length 1 at the
+    cloud's surface, less inside; zero or None: the thesis's lighting, ``height_shade`` on the lit
+    colour): the normal turns towards it by ``CLOUD_BEND`` times its length, and the whole
+    colour, texture included, is multiplied by ``height_shade`` and by
+    ``1 - CLOUD_SHADOW (1 - s)``, ``s`` going from 0 on the side away from the sun to 1 facing it
+    (``0.5 + 0.5 u.L`` for the unit direction ``u``, blended towards 0.5 for buried puffs).
     """
     n = np.atleast_2d(np.asarray(normals, dtype=np.float64))
     v = np.atleast_2d(np.asarray(view_dirs, dtype=np.float64))
@@ -217,10 +232,22 @@ def shade(
     if light.two_sided:
         facing = np.sign(np.sum(n * v, axis=1, keepdims=True))
         n = n * np.where(facing == 0, 1.0, facing)
-    ndotl = np.clip(n @ sun_direction(light.quadrant).astype(np.float64), 0.0, None)[:, None]
+    sun = sun_direction(light.quadrant).astype(np.float64)
+    nc = np.zeros(3) if cloud_normal is None else np.asarray(cloud_normal, dtype=np.float64)
+    e = float(np.linalg.norm(nc))
+    through = 1.0
+    if e > 1e-6:
+        u = nc / e
+        m = n + (u - n) * (CLOUD_BEND * e)
+        length = np.linalg.norm(m, axis=1, keepdims=True)
+        n = np.where(length > 1e-4, m / np.maximum(length, 1e-12), u)
+        sunward = min(1.0, max(0.0, 0.5 + 0.5 * float(u @ sun)))
+        through = height_shade * (1.0 - CLOUD_SHADOW * (1.0 - (0.5 + (sunward - 0.5) * e)))
+    ndotl = np.clip(n @ sun, 0.0, None)[:, None]
     amb = (np.array(light.model_ambient) + np.array(light.sun_ambient)) * np.array(material.ambient)
     lit = np.clip(amb + ndotl * np.array(light.sun_color) * np.array(material.diffuse), 0.0, 1.0)
-    lit = lit * height_shade  # the puff's place in its cloud (CloudDesign.puff_shades)
-    rgb = lit * (1.0 - tex[:3]) + tex[:3]
+    if e <= 1e-6:
+        lit = lit * height_shade  # the puff's place in its cloud (CloudDesign.puff_shades)
+    rgb = (lit * (1.0 - tex[:3]) + tex[:3]) * through
     alpha = np.full((n.shape[0], 1), material.alpha * tex[3])
     return np.concatenate([rgb, alpha], axis=1)

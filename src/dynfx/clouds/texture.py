@@ -48,6 +48,21 @@ def fractal_noise(size: int, seed: int = 1994, octaves: int = 5) -> npt.NDArray[
     return total / norm
 
 
+def tile_noise(size: int, cells: int, octaves: int = 3, seed: int = 0) -> npt.NDArray[np.float64]:
+    """Fractal value noise in 0..1, (size, size), that tiles (its lattices divide the image):
+    ``octaves`` octaves from ``cells`` lattice cells across, each twice as fine at half the
+    amplitude."""
+    rng = np.random.default_rng(seed)
+    total = np.zeros((size, size))
+    amp, norm = 1.0, 0.0
+    for o in range(octaves):
+        total += amp * _value_noise(size, cells * 2**o, rng)
+        norm += amp
+        amp *= 0.5
+    out: npt.NDArray[np.float64] = (total / norm - 0.5) * 1.6 + 0.5  # spread the middle out
+    return np.clip(out, 0.0, 1.0)
+
+
 def puff_texture(size: int = 128, seed: int = 1994) -> U8:
     """The puff image, (size, size, 4) uint8 RGBA, row 0 at the top."""
     y, x = np.mgrid[0:size, 0:size]

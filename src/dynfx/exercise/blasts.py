@@ -50,6 +50,20 @@ ENTITY_HIT_RESULTS = frozenset(
 )
 
 
+@dataclass(frozen=True)
+class GroundBurst:
+    """A detonation whose result is no entity hit (a ground impact, a detonation in the air):
+    what a view needs to raise its dust from the same event ID on every host."""
+
+    event: EventId
+    location: tuple[float, float, float]  # local terrain metres (east, north, up)
+    started: float  # this host's clock when the Detonation PDU arrived
+
+
+#: Detonation results that leave nothing to draw (a dud)
+NO_BURST_RESULTS = frozenset({DetonationResult.NONE_OR_DUD})
+
+
 @dataclass
 class Explosion:
     """One target's explosion as this host saw it."""
@@ -93,10 +107,14 @@ class TargetExplosions:
     explosions: dict[tuple[int, int, int], Explosion] = field(default_factory=dict)
     ignored: int = 0
     ground: HeightField | None = None
+    #: detonations that hit no target, by event ID (site, application, event number)
+    bursts: dict[tuple[int, int, int], GroundBurst] = field(default_factory=dict)
 
     def observe(self, pdu: Detonation, now: float) -> Explosion | None:
-        """Start the explosion a Detonation PDU asks for (once per target); returns it, or None."""
+        """Start the explosion a Detonation PDU asks for (once per target); returns it, or None.
+        A detonation that is no entity hit is kept in :attr:`bursts` (once per event ID)."""
         if pdu.detonation_result not in ENTITY_HIT_RESULTS:
+            self._burst(pdu, now)
             return None
         e = pdu.target_entity_id
         tid = (int(e[0]), int(e[1]), int(e[2]))
@@ -125,6 +143,14 @@ class TargetExplosions:
         )
         self.explosions[tid] = ex
         return ex
+
+    def _burst(self, pdu: Detonation, now: float) -> None:
+        key = (int(pdu.event_id[0]), int(pdu.event_id[1]), int(pdu.event_id[2]))
+        if pdu.detonation_result in NO_BURST_RESULTS or key in self.bursts:
+            return
+        p = self.frame.from_ecef(np.asarray(pdu.location, dtype=np.float64))
+        loc = (float(p[0]), float(p[1]), float(p[2]))
+        self.bursts[key] = GroundBurst(EventId(*key), loc, now)
 
     def advance(self, now: float) -> None:
         """Move every explosion to this host's time ``now`` (fixed internal steps)."""

@@ -3,8 +3,10 @@
 :func:`apply_atmosphere` sets the scene's fog (Panda3D linear fog, fully opaque at the visibility
 range for the eye's altitude, in the fog colour of that altitude) and the background colour, every
 frame the eye moves: flying into the layer closes the view smoothly because the visibility does.
-:class:`StratusNode` draws what pfEarthSky drew: the ground, and the cloud layer's bottom and top
-as two wide sheets in their colours, which the fog hides or reveals.
+:class:`StratusNode` draws what pfEarthSky drew: the ground (its colour broken up by the terrain's
+grass-and-soil detail texture), and the cloud layer's bottom and top as two wide sheets in their
+colours, which the fog hides or reveals. A :class:`dynfx.viewer.sky.SkyNode`, once installed, is
+updated here too: its horizon takes the fog's colour, and it is overcast under the layer.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from typing import Any
 from dynfx.clouds.atmosphere import Atmosphere
 
 SHEET_HALF_WIDTH_M = 120_000.0
+#: visibility (metres) below which fog hides the sky (the sky is the fog's colour at a quarter)
+THICK_FOG_M = 2000.0
 
 # The sheets are a few huge triangles: fixed-function fog, computed per vertex, would fog them
 # completely, so they are fogged per fragment here, from the same inputs the puffs read.
@@ -43,6 +47,43 @@ void main() {
         c.rgb = mix(fog_color.rgb, c.rgb, f);
     }
     frag = c;
+}
+"""
+
+
+# The ground card: the sheets' fog, the terrain's grass-and-soil detail (terrain_node.DETAIL_GLSL),
+# unlit as before (its colour is the atmosphere's ground colour).
+_GROUND_VERT = """
+#version 330
+uniform mat4 p3d_ModelViewProjectionMatrix;
+uniform mat4 p3d_ModelViewMatrix;
+uniform mat4 p3d_ModelMatrix;
+in vec4 p3d_Vertex;
+out vec3 pos_view;
+out vec2 v_xy;
+void main() {
+    pos_view = (p3d_ModelViewMatrix * p3d_Vertex).xyz;
+    v_xy = (p3d_ModelMatrix * p3d_Vertex).xy;
+    gl_Position = p3d_ModelViewProjectionMatrix * p3d_Vertex;
+}
+"""
+_GROUND_FRAG = """
+#version 330
+uniform vec4 fog_color;
+uniform vec2 fog_range;
+uniform vec4 sheet_color;
+uniform int fog_on;
+in vec3 pos_view;
+in vec2 v_xy;
+out vec4 frag;
+%(detail)s
+void main() {
+    vec3 c = ground_albedo(sheet_color.rgb, v_xy);
+    if (fog_on == 1) {
+        float f = clamp((fog_range.y - length(pos_view)) / max(fog_range.y - fog_range.x, 1e-3), 0.0, 1.0);
+        c = mix(fog_color.rgb, c, f);
+    }
+    frag = vec4(c, 1.0);
 }
 """
 
@@ -87,6 +128,11 @@ def apply_atmosphere(app_or_base: Any, atmosphere: Atmosphere, eye_altitude: flo
         base.setBackgroundColor(*color, 1.0)
     else:
         base.setBackgroundColor(*atmosphere.sky_color, 1.0)
+    sky = getattr(base, "_dynfx_sky", None)
+    if sky is not None:  # a SkyNode (dynfx.viewer.sky): its horizon is the fog's colour
+        # overcast under or in the layer; ground fog leaves the sky blue above it unless thick
+        cover = 1.0 if overcast else min(1.0, max(0.0, (THICK_FOG_M - vis) / (0.75 * THICK_FOG_M)))
+        sky.update(atmosphere, color, cover)
     lens = base.camLens
     lens.setFar(max(lens.getFar(), min(2.0 * SHEET_HALF_WIDTH_M, 4.0 * vis)))
     return vis
@@ -114,11 +160,15 @@ class StratusNode:
             sheet.setShader(shader, 1)
         self.ground = None
         if ground:
+            from dynfx.viewer.terrain_node import DETAIL_FLAT, DETAIL_GLSL, set_detail
+
             self.ground = parent.attachNewNode(cm.generate())
             self.ground.setP(-90)
             self.ground.setTwoSided(True)
             self.ground.setLightOff(1)
-            self.ground.setShader(shader, 1)
+            frag = _GROUND_FRAG % {"detail": DETAIL_GLSL}
+            self.ground.setShader(Shader.make(Shader.SL_GLSL, _GROUND_VERT, frag), 1)
+            set_detail(self.ground, DETAIL_FLAT)
         self.update(atmosphere)
 
     def update(self, atmosphere: Atmosphere) -> None:

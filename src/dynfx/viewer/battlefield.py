@@ -11,7 +11,14 @@ It draws what one passive exercise host holds — nothing of the simulation live
 - missiles: other hosts' entities from their Entity State PDUs, dead-reckoned between updates;
 - craters: the terrain manager's destructible entities from the host matrix (deleted ones hidden);
 - targets: their models intact until a Detonation PDU says they were hit, then their fragments in
-  the physical motion model (the same fragments every host computes).
+  the physical motion model (the same fragments every host computes), both drawn from the
+  explodable form and lit by the sun, the sky and the ground's bounce (:mod:`dynfx.viewer.lighting`:
+  a model with no colour of its own is drawn in a neutral material, never black);
+- fire, smoke and dust (:mod:`dynfx.explosions.effects`, drawn by :mod:`dynfx.viewer.effects`): a
+  hit target's flash, fireball, dust and smoke column drifting in the clouds' wind field, and its
+  scorch mark; a detonation that hit no target raises a plume of dust over its crater; each
+  missile has a body, a motor flame and a smoke trail. All from the Detonation's event ID, like
+  the fragments; every puff is recycled when its effect ends.
 
 A director (:class:`dynfx.viewer.director.Director`, pure, on this view's clock) moves the eye: an
 overview of the battlefield, a close look at each new crater and each explosion, and once a climb
@@ -46,6 +53,10 @@ from dynfx.clouds.cloudfile import CloudDesign
 from dynfx.dis.enums import EntityKind, ObjectType
 from dynfx.exercise.blasts import TargetExplosions
 from dynfx.exercise.plan import ExercisePlan
+from dynfx.explosions.effects import DetonationEffects, ground_effects, target_effects
+from dynfx.explosions.particles import Trail
+from dynfx.explosions.physical import EventId
+from dynfx.explosions.smoke import TRAIL, TRAIL_SPACING_M
 from dynfx.terrain.craters import crater_shape
 from dynfx.terrain.matrix import Record
 from dynfx.terrain.player import Player
@@ -55,7 +66,7 @@ from dynfx.viewer.eye import EyeState, MouseEye
 from dynfx.viewer.fragments import FragmentNode
 from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.viewer.terrain_node import view_ground
-from dynfx.winds.population import CloudState, puff_positions, step
+from dynfx.winds.population import CloudState, step
 from dynfx.winds.scenario import Scenario
 
 Vec3 = tuple[float, float, float]
@@ -66,6 +77,15 @@ SUN_COLOR = (0.9, 0.88, 0.8)
 SUN_HPR = (35.0, -55.0, 0.0)
 AMBIENT = (0.45, 0.45, 0.5)
 GRID_COLOR = (0.25, 0.3, 0.18)
+#: the models' light: the terrain's sun, and its ambient light split into what every face gets,
+#: what faces turned up get from the sky, and the ground's bounce from below
+MODEL_AMBIENT = (0.33, 0.33, 0.37)
+MODEL_SKY = (0.12, 0.12, 0.13)
+MODEL_BOUNCE = (0.08, 0.07, 0.05)
+#: missiles are drawn this many times their size, to be seen from the battlefield's distances
+MISSILE_SCALE = 3.0
+#: ground detonations older than this (s) when the view first sees them raise no dust
+BURST_NEW_S = 10.0
 
 
 def unlit(colour: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -122,9 +142,15 @@ class BattlefieldTool(Tool):
         stratus_climb_at: float | None,
         progress: Callable[[str], None] | None = None,
         world: World | None = None,
+        effects: bool = True,
+        effects_resolution: float = 1.0,
     ) -> None:
         """``world``: the exercise's world (its box frames the view; its ground is drawn when the
-        host's engine keeps none). None: the thesis's flat 10 km world."""
+        host's engine keeps none). None: the thesis's flat 10 km world. ``effects=False``: the
+        view as it was before fire, smoke, dust, scorch marks and missile bodies (the benchmark's
+        baseline). ``effects_resolution`` below 1: the fire, smoke and dust are drawn at that
+        share of the window's resolution (:class:`dynfx.viewer.puffs.LowResolutionPass`: a
+        quarter of the pixels at 0.5, for a depth pass of the scene)."""
         self.runtime = runtime
         self.host = runtime.host
         self.world = world
@@ -135,8 +161,9 @@ class BattlefieldTool(Tool):
         self.params = scenario.params
         self.layout = scenario.layout
         self.clouds: CloudState = scenario.state
-        self.sizes = np.tile(self.layout.sizes, self.clouds.count)
-        self._centers = np.empty((self.layout.total_puffs, 3), np.float32)
+        self.cloud_puffs = scenario.puffs  # every puff: its cloud, offset, size, shade, normal
+        self.sizes = self.cloud_puffs.sizes
+        self._centers = np.empty((self.cloud_puffs.total_puffs, 3), np.float32)
         self.shots_dir = shots_dir
         self.screenshots: dict[str, str] = {}
         self.mode = "director"
@@ -160,6 +187,9 @@ class BattlefieldTool(Tool):
         self._crater_nodes: dict[ObjectKey, Any] = {}  # None: a crater cut into the ground
         self._missiles: dict[EntityId, Any] = {}
         self._fragments: dict[EntityId, FragmentNode] = {}
+        self.with_effects = effects
+        self.effects_resolution = effects_resolution
+        self.effects: Any = None  # the EffectsLayer (setup)
         self._last_wall = 0.0
         self.progress = progress
         self.frame_walls: list[float] = []
@@ -186,6 +216,7 @@ class BattlefieldTool(Tool):
         self.lit = app.render.attachNewNode("lit")
         self.lit.setLight(sun_np)
         self.lit.setLight(app.render.attachNewNode(amb))
+        self._model_light(app)
         # the terrain's shader fogs per fragment, as the stratus sheets' does, as the layer closes in
         self.stratus = StratusNode(app.render, self.atmosphere, ground=False)
         self._ground(app)
@@ -193,7 +224,27 @@ class BattlefieldTool(Tool):
         self.puffs = PuffField(
             app.render, self.layout.total_puffs, form=self.design.form, camera=app.camera
         )
-        self.puffs.set_material(self.design.material, self.design.light)
+        # one sun: the clouds and the sky's disc take the terrain's and the models' sun
+        from dynfx.viewer.sky import SkyNode
+
+        sun = self.lighting.sun_direction()
+        self.puffs.set_material(self.design.material, self.design.light, sun=sun)
+        self.sky = SkyNode(app.base, sun, self.atmosphere)
+        if self.with_effects:
+            from dynfx.viewer.effects import EffectsLayer
+
+            low = None
+            if self.effects_resolution < 1.0:
+                from panda3d.core import BitMask32
+
+                from dynfx.viewer.puffs import LowResolutionPass
+
+                low = LowResolutionPass(app.base, self.effects_resolution)
+                # the clouds draw in the window only: nothing of them in the pass's depth
+                self.puffs.nodepath.hide(BitMask32.bit(LowResolutionPass.LOW_MASK))
+            self.effects = EffectsLayer(
+                app.render, self._heights, self.lighting, app.camera, low_resolution=low
+            )
         self._apply_atmosphere = apply_atmosphere
         self._place_eye(self.home)
 
@@ -209,22 +260,50 @@ class BattlefieldTool(Tool):
             grid_color=(*GRID_COLOR, 0.8 if g.flat else 0.3),
         )
 
+    def _model_light(self, app: ViewerApp) -> None:
+        """The models' node and its lights: the terrain's sun, the sky, the ground's bounce."""
+        from dynfx.viewer.lighting import Lighting, LightRig
+
+        self.lighting = Lighting(
+            sun_hpr=SUN_HPR,
+            sun=SUN_COLOR,
+            ambient=MODEL_AMBIENT,
+            sky=MODEL_SKY,
+            bounce=MODEL_BOUNCE,
+        )
+        self.models = app.render.attachNewNode("models")
+        self.rig = LightRig(app.render, self.lighting, name="models")
+        self.rig.light(self.models)
+
+    def _heights(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        out: np.ndarray = self.ground.field.height(
+            np.asarray(x, np.float64), np.asarray(y, np.float64)
+        )
+        return out
+
     def _targets(self, app: ViewerApp) -> None:
+        """Each target's model from its explodable form (the fragments' look, lit alike), under
+        a root at its position and heading, tilted by its pitch and roll."""
         from dynfx.viewer.models import load_node
 
         self.target_nodes: dict[EntityId, Any] = {}
         self.target_roots: dict[EntityId, Any] = {}
+        forms = self.host.blasts.forms
         cache: dict[str, Any] = {}
         for t in self.host.plan.targets:
-            if t.model not in cache:
-                node, _ = load_node(t.model)
-                cache[t.model] = node
-            root = self.lit.attachNewNode(f"target-{t.entity}")
+            root = self.models.attachNewNode(f"target-{t.entity}")
             root.setPos(*t.position)
             root.setH(t.heading_deg)
-            cache[t.model].instanceTo(root)
+            intact = root.attachNewNode("intact")
+            intact.setHpr(0.0, t.pitch_deg, t.roll_deg)
+            if t.model in forms:
+                FragmentNode(intact, forms[t.model], name=Path(t.model).name)
+            else:  # a model the host cannot explode: drawn as Panda3D loads it
+                if t.model not in cache:
+                    cache[t.model] = load_node(t.model)[0]
+                cache[t.model].instanceTo(intact)
             self.target_roots[t.entity] = root
-            self.target_nodes[t.entity] = root
+            self.target_nodes[t.entity] = intact
 
     def _place_eye(self, shot: Shot) -> None:
         cam = self.app.camera
@@ -324,12 +403,14 @@ class BattlefieldTool(Tool):
         if self.mode == "free":
             self.eye.apply(app.camera)
         self._apply_atmosphere(app, self.atmosphere, float(cam_pos.z))
-        puff_positions(self.clouds.position, self.layout.offsets, out=self._centers)
-        self.puffs.update(self._centers, self.sizes)
+        p = self.cloud_puffs
+        p.centres(self.clouds.position, out=self._centers)
+        self.puffs.update(self._centers, self.sizes, shades=p.shades, normals=p.normals)
         self.terrain.update()
         self._sync_craters()
         self._sync_missiles()
         self._sync_explosions()
+        self._sync_effects()
 
     def _sync_craters(self) -> None:
         from panda3d.core import NodePath
@@ -358,7 +439,6 @@ class BattlefieldTool(Tool):
             self._crater_nodes[key] = np_
 
     def _sync_missiles(self) -> None:
-        from panda3d.core import NodePath
 
         engine = self.host.engine
         now = self.host.clock()
@@ -369,24 +449,128 @@ class BattlefieldTool(Tool):
             seen.add(eid)
             node = self._missiles.get(eid)
             if node is None:
-                node = NodePath(_missile_geom())
-                node.reparentTo(self.app.render)
-                node.setLightOff(1)
+                node = self._missile_node()
                 self._missiles[eid] = node
+            if not self.with_effects:
+                node.setPos(*pos)
+                node.setScale(6.0)
+                continue
+            p = np.asarray(pos, dtype=np.float64)
+            heading = self._missile_velocity(eid, now)
+            length = float(np.linalg.norm(heading))
+            ahead = heading / length if length > 1e-6 else np.array([0.0, 0.0, 1.0])
             node.setPos(*pos)
-            node.setScale(6.0)
+            node.lookAt(*(p + ahead))
+            # the body's tail is at its origin: the flame and the trail start there
+            self._missile_effects(eid, now, p, -ahead)
         for eid in list(self._missiles):
             if eid not in seen:
                 self._missiles.pop(eid).removeNode()
+        if self.effects is not None:
+            for key, trail in self.effects.trails.items():
+                if key not in seen:  # its missile detonated: the trail fades where it is
+                    trail.follow(now, None)
+
+    def _missile_velocity(self, eid: EntityId, now: float) -> np.ndarray:
+        """A munition's velocity now (local frame): its Entity State's, less gravity since."""
+        engine = self.host.engine
+        tracked = engine.entities.entities.get(eid)
+        if tracked is None:
+            return np.zeros(3)
+        v = np.asarray(engine.frame.vec_from_ecef(tracked.pdu.linear_velocity), dtype=np.float64)
+        a = engine.frame.vec_from_ecef(tracked.pdu.dead_reckoning.linear_acceleration)
+        out: np.ndarray = v + np.asarray(a, dtype=np.float64) * max(now - tracked.received, 0.0)
+        return out
+
+    def _missile_node(self) -> Any:
+        from panda3d.core import NodePath
+
+        if not self.with_effects:
+            node = NodePath(_missile_geom())
+            node.reparentTo(self.app.render)
+            node.setLightOff(1)
+            return node
+        from dynfx.viewer.effects import missile_geom
+
+        node = self.models.attachNewNode(missile_geom())
+        node.setScale(MISSILE_SCALE)
+        return node
+
+    def _missile_effects(
+        self, eid: EntityId, now: float, tail: np.ndarray, back: np.ndarray
+    ) -> None:
+        """The motor's flame and the smoke trail behind missile ``eid``."""
+        from dynfx.viewer.effects import motor_flame
+
+        fx = self.effects
+        if fx is None:
+            return
+        wind = self.params.field
+        trail = fx.trail(
+            eid, lambda: Trail(TRAIL, TRAIL_SPACING_M, EventId(*eid).seed(), now, wind=wind)
+        )
+        trail.follow(now, tail + back * (0.6 * MISSILE_SCALE))
+        fx.extra.append(motor_flame(tail, back, MISSILE_SCALE, now, eid[2]))
 
     def _sync_explosions(self) -> None:
         for tid, ex in self.host.blasts.explosions.items():
             node = self._fragments.get(tid)
             if node is None:
-                self.target_nodes[tid].getChildren().detach()
+                self.target_nodes[tid].removeNode()
                 node = FragmentNode(self.target_roots[tid], self.host.blasts.forms[ex.target.model])
                 self._fragments[tid] = node
             node.update(ex.state)
+
+    def _sync_effects(self) -> None:
+        """Start the effects of new detonations, advance all to the host's clock and draw them."""
+        fx = self.effects
+        if fx is None:
+            return
+        blasts = self.host.blasts
+        now = self.host.clock()
+        for tid, ex in blasts.explosions.items():
+            if ("target", tid) not in fx.seen:
+                fx.add(("target", tid), self._target_effects(ex), ex.started)
+        for key, burst in getattr(blasts, "bursts", {}).items():
+            if ("burst", key) not in fx.seen:
+                if now - burst.started > BURST_NEW_S:
+                    fx.seen.add(("burst", key))  # long over when this view joined
+                    continue
+                x, y, _ = burst.location
+                at = (x, y, self.ground.height(x, y))
+                fx.add(
+                    ("burst", key),
+                    ground_effects(burst.event, at, wind=self.params.field),
+                    burst.started,
+                )
+        fx.update(now)
+
+    def _target_effects(self, ex: Any) -> DetonationEffects:
+        """The fire, smoke, dust and scorch of a target's explosion (world coordinates)."""
+        t = ex.target
+        lo, hi = self.host.blasts.forms[t.model].bounds()
+        h = math.radians(t.heading_deg)
+        c, s = math.cos(h), math.sin(h)
+
+        def world(p: tuple[float, float, float] | np.ndarray) -> tuple[float, float, float]:
+            # the target's level frame: Panda3D's heading turns +y towards -x
+            return (
+                t.position[0] + c * p[0] - s * p[1],
+                t.position[1] + s * p[0] + c * p[1],
+                t.position[2] + p[2],
+            )
+
+        mid = world((lo + hi) / 2.0)
+        gz = self.ground.height(mid[0], mid[1])
+        return target_effects(
+            ex.event,
+            world(ex.impact_model),
+            (mid[0], mid[1], gz),
+            float(hi[2] + t.position[2] - gz),
+            float(max(hi[0] - lo[0], hi[1] - lo[1])) / 2.0,
+            wind=self.params.field,
+            charge_kg=self.host.blasts.params.charge_kg,
+        )
 
     def hud_lines(self) -> list[str]:
         e = self.host.engine
@@ -416,6 +600,9 @@ class BattlefieldTool(Tool):
             "craters": len(self._crater_nodes),
             "terrain triangles": self.terrain.triangle_count if hasattr(self, "terrain") else 0,
             "terrain chunks rebuilt": self.terrain.rebuilt if hasattr(self, "terrain") else 0,
+            "effect puffs": self.effects.count if self.effects is not None else 0,
+            "effects": len(self.effects.active) if self.effects is not None else 0,
+            "trails": len(self.effects.trails) if self.effects is not None else 0,
         }
 
     def on_exit(self) -> None:

@@ -8,6 +8,12 @@ each independent. Every model is drawn from its explodable form (``FragmentNode`
 Given a world whose ground is not flat (``world=``), that ground is drawn
 (:class:`dynfx.viewer.terrain_node.TerrainNode`) instead of the level card, each model stands on
 it at its position (its z is then a height above the ground) and the eye starts above it.
+
+The models, their fragments and the ground are lit by the sun, the sky and the ground's bounce
+(:mod:`dynfx.viewer.lighting`; ``shadows=True``: the sun casts shadows). A hit model explodes with
+a flash, a fireball, dust and the smoke column of its wreck drifting in the wind, and leaves a
+scorch mark (:mod:`dynfx.explosions.effects`, drawn by :mod:`dynfx.viewer.effects`), all from the
+shot's event ID like its fragments.
 """
 
 from __future__ import annotations
@@ -20,7 +26,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dynfx.explosions.batch import ExplosionBatch
+from dynfx.explosions.effects import target_effects
 from dynfx.explosions.form import ExplodableForm
+from dynfx.explosions.particles import Wind
 from dynfx.explosions.physical import (
     EventId,
     FragmentState,
@@ -74,9 +82,18 @@ class BlowupTool(Tool):
         site: int = 1,
         application: int = 1,
         world: World | None = None,
+        shadows: bool = False,
+        wind: Wind | None = None,
+        effects: bool = True,
+        effects_resolution: float = 0.5,
     ) -> None:
         """``world``: the exercise's world; a ground that is not flat is drawn and the models
-        stand on it."""
+        stand on it. ``shadows``: the sun casts shadows. ``wind``: what the smoke drifts in
+        (default: the thesis's ten cells). ``effects=False``: fragments only (no fire, smoke,
+        dust or scorch). ``effects_resolution``: the share of the window's resolution the fire,
+        smoke and dust are drawn at (1: full; the default half costs a quarter of the pixels)."""
+        from dynfx.winds.cells import CellField
+
         self.ground: HeightField | None = (
             world.ground if world is not None and not world.flat_ground else None
         )
@@ -96,6 +113,12 @@ class BlowupTool(Tool):
         self.shots = self.hits = self.misses = 0
         self.events: list[str] = []
         self.app: ViewerApp | None = None
+        self.shadows = shadows
+        self.wind: Wind = wind if wind is not None else CellField()
+        self.with_effects = effects
+        self.effects_resolution = effects_resolution
+        self.effects: Any = None  # the EffectsLayer, made in setup
+        self.ground_card: Any = None  # the level ground (no height field)
 
     def _stand_on_ground(self, ground: HeightField) -> None:
         """Each model's z becomes a height above the ground under it; the eye starts 1.7 m up."""
@@ -108,28 +131,59 @@ class BlowupTool(Tool):
 
     # ----- scene ------------------------------------------------------------------------------
     def setup(self, app: ViewerApp) -> None:
-        from panda3d.core import AmbientLight, DirectionalLight, Vec4
-
+        from dynfx.viewer.effects import EffectsLayer
         from dynfx.viewer.fragments import FragmentNode
+        from dynfx.viewer.lighting import Lighting, LightRig
 
         self.app = app
         app.base.camLens.setNearFar(0.1, 10000.0)
         app.base.camLens.setFov(60)
+        self.lighting = Lighting(sun_hpr=(-30.0, -50.0, 0.0))
+        self.scene = app.render.attachNewNode("lit")
+        self.rig = LightRig(app.render, self.lighting)
+        self.rig.light(self.scene)
         for i, t in enumerate(self.targets):
-            holder = app.render.attachNewNode(f"model-{i}")
+            holder = self.scene.attachNewNode(f"model-{i}")
             holder.setPos(*t.position)
             t.node = FragmentNode(holder, t.form, name=Path(t.name).name)
-        sun = DirectionalLight("sun")
-        sun.setColor(Vec4(0.85, 0.85, 0.8, 1))
-        sun_np = app.render.attachNewNode(sun)
-        sun_np.setHpr(-30, -50, 0)
-        amb = AmbientLight("ambient")
-        amb.setColor(Vec4(0.45, 0.45, 0.5, 1))
-        app.render.setLight(sun_np)
-        app.render.setLight(app.render.attachNewNode(amb))
         self._ground(app)
+        if self.shadows and self.targets:
+            lo = np.min([t.position for t in self.targets], axis=0)
+            hi = np.max([t.position for t in self.targets], axis=0)
+            extent = float(np.max(hi - lo)) + 60.0
+            centre = (lo + hi) / 2.0
+            self.rig.enable_shadows(
+                self.scene, (float(centre[0]), float(centre[1]), float(centre[2])), extent
+            )
+        low = None
+        if self.effects_resolution < 1.0:
+            from dynfx.viewer.puffs import LowResolutionPass
+
+            low = LowResolutionPass(app.base, self.effects_resolution)
+        self.effects = EffectsLayer(
+            app.render, self.ground_height, self.lighting, app.camera, low_resolution=low
+        )
+        if self.shadows:
+            self.rig.no_shadow(self.effects.root)
+            for ground in (self.ground_card, getattr(getattr(self, "terrain", None), "root", None)):
+                if ground is not None:
+                    self.rig.no_shadow(ground)
         self._crosshair(app)
         self._place_camera()
+
+    def ground_z(self) -> float:
+        """The level ground's height (the lowest model's bottom), without a height field."""
+        if not self.targets:
+            return 0.0
+        return min(float(t.form.bounds()[0][2] + t.position[2]) for t in self.targets)
+
+    def ground_height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The ground's height at arrays ``x``, ``y``."""
+        x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)
+        if self.ground is not None:
+            out: np.ndarray = self.ground.height(x, y)
+            return out
+        return np.full(x.shape, self.ground_z())
 
     def _ground(self, app: ViewerApp) -> None:
         from panda3d.core import CardMaker
@@ -141,10 +195,11 @@ class BlowupTool(Tool):
             return
         if not self.targets:
             return
-        z = min(float(t.form.bounds()[0][2] + t.position[2]) for t in self.targets)
+        z = self.ground_z()
         cm = CardMaker("ground")
         cm.setFrame(-2000, 2000, -2000, 2000)
-        ground = app.render.attachNewNode(cm.generate())
+        ground = self.scene.attachNewNode(cm.generate())
+        self.ground_card = ground
         ground.setP(-90)
         ground.setZ(z - 0.02)
         ground.setColor(0.42, 0.47, 0.33, 1)
@@ -243,6 +298,26 @@ class BlowupTool(Tool):
             target.handle = self.batch.add(state)
             target.explosion = state
         target.dirty = True
+        if self.with_effects and self.effects is not None:
+            self.effects.add(id(target), self._effects(target, world_point), self.t)
+
+    def _effects(self, target: Target, world_point: np.ndarray) -> Any:
+        """The fire, smoke, dust and scorch of ``target`` hit at ``world_point``."""
+        event = target.event or EventId(self.site, self.application, self.shots)
+        lo, hi = target.form.bounds()
+        mid = (lo + hi) / 2.0 + target.position
+        gz = float(self.ground_height(np.array([mid[0]]), np.array([mid[1]]))[0])
+        footprint = float(max(hi[0] - lo[0], hi[1] - lo[1])) / 2.0
+        height = float(hi[2] + target.position[2]) - gz
+        return target_effects(
+            event,
+            world_point,
+            (float(mid[0]), float(mid[1]), gz),
+            height,
+            footprint,
+            wind=self.wind,
+            charge_kg=self.physical.charge_kg,
+        )
 
     # ----- frame phases -----------------------------------------------------------------------
     def simulate(self, t: float, dt: float) -> None:
@@ -264,6 +339,8 @@ class BlowupTool(Tool):
             if target.dirty and target.explosion is not None:
                 target.node.update(target.explosion)
                 target.dirty = False
+        if self.effects is not None:
+            self.effects.update(self.t)
 
     def hud_lines(self) -> list[str]:
         e = self.eye
@@ -293,6 +370,7 @@ class BlowupTool(Tool):
             "shots": self.shots,
             "hits": self.hits,
             "misses": self.misses,
+            "effect puffs": self.effects.count if self.effects is not None else 0,
         }
 
     # ----- results ----------------------------------------------------------------------------

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dynfx.clouds.cloudfile import CloudDesign
+from dynfx.clouds.distributions import Distribution
 from dynfx.clouds.modeler import PUFF_COUNTS, SCALES, Modeler
 from dynfx.viewer.atmosphere import StratusNode, apply_atmosphere
 from dynfx.viewer.eye import EyeParams, EyeState, MouseEye
@@ -104,15 +105,27 @@ PANEL: list[tuple[str, list[tuple[str, str]]]] = [
             ("thick", "x k +"),
         ],
     ),
+    (
+        "presets",
+        [("humilis", "p 1"), ("congestus", "p 2"), ("strato", "p 3"), ("field", "p 4")]
+        + [("<", "p -"), (">", "p +")],
+    ),
     ("file", [("undo", "backspace"), ("write", "w"), ("form", "f")]),
 ]
 
 
 def frame_eye(design: CloudDesign) -> EyeState:
-    """An eye south of the cloud, level with its centre, far enough to see all of it."""
+    """An eye south of the cloud, level with its centre, far enough to see all of it. A
+    fair-weather field is seen as from the ground: from below its bases, looking up at them."""
     centres, sizes = design.puffs()
     z0 = cloud_altitude(design)
     half = np.abs(centres).max(axis=0) + float(sizes.max())
+    if design.distribution is Distribution.FAIR_WEATHER:
+        base = z0 - half[2]
+        eye_z = max(40.0, base - 120.0)
+        dist = 0.7 * float(half[0]) / math.tan(math.radians(FOV_DEG / 2)) + float(half[1])
+        pitch = math.degrees(math.atan2(z0 - eye_z, dist))
+        return EyeState(pos=(0.0, -dist, eye_z), heading=0.0, pitch=pitch, speed=0.0)
     radius = float(max(half[0], half[2] * 16 / 9))
     dist = radius / math.tan(math.radians(FOV_DEG / 2)) * 1.15 + float(half[1])
     return EyeState(pos=(0.0, -dist, z0), heading=0.0, pitch=0.0, speed=0.0)
@@ -143,9 +156,11 @@ class CloudModelerTool(Tool):
         self.app: ViewerApp | None = None
         self.puffs: Any = None
         self.stratus: StratusNode | None = None
+        self.sky: Any = None
         self._centres: npt.NDArray[np.float64] = np.zeros((0, 3))
         self._sizes: npt.NDArray[np.float64] = np.zeros(0)
         self._shades: npt.NDArray[np.float64] = np.zeros(0)
+        self._normals: npt.NDArray[np.float64] | None = None
         self._shown: CloudDesign | None = None
         self.visibility = 0.0
         self.panel: Any = None
@@ -170,6 +185,11 @@ class CloudModelerTool(Tool):
         self.eye = MouseEye(start, self._eye_params(d))
         self._auto_framed = self._fixed_eye is None
         self.stratus = StratusNode(app.render, d.atmosphere)
+        from dynfx.clouds.puff import sun_direction
+        from dynfx.viewer.sky import SkyNode
+
+        # after the low-resolution pass: the sky is drawn by the main camera only
+        self.sky = SkyNode(app.base, sun_direction(d.light.quadrant), d.atmosphere)
         self._rebuild()
         want_panel = (
             self._panel_wanted if self._panel_wanted is not None else not app.options.offscreen
@@ -200,6 +220,7 @@ class CloudModelerTool(Tool):
         self._centres = centres + np.array([0.0, 0.0, cloud_altitude(d)])
         self._sizes = sizes
         self._shades = d.puff_shades()
+        self._normals = d.puff_normals() if d.is_natural else None
         shape_changed = self._shown is None or (
             (
                 self._shown.puff_count,
@@ -207,8 +228,9 @@ class CloudModelerTool(Tool):
                 self._shown.rows,
                 self._shown.depth,
                 self._shown.scale,
+                self._shown.seed,
             )
-            != (d.puff_count, d.distribution, d.rows, d.depth, d.scale)
+            != (d.puff_count, d.distribution, d.rows, d.depth, d.scale, d.seed)
         )
         if shape_changed:
             self.eye.params = self._eye_params(d)
@@ -218,6 +240,10 @@ class CloudModelerTool(Tool):
                 self.eye.state = self.eye.start
         assert self.stratus is not None
         self.stratus.update(d.atmosphere)
+        from dynfx.clouds.puff import sun_direction
+
+        if self.sky is not None:
+            self.sky.set_sun(sun_direction(d.light.quadrant))
         self._shown = d
 
     # ----- the mouse panel --------------------------------------------------------------------
@@ -321,6 +347,7 @@ class CloudModelerTool(Tool):
             d.light,
             eye=self.eye.state.pos,
             shades=self._shades,
+            normals=self._normals,
         )
         self.visibility = apply_atmosphere(self.app, d.atmosphere, self.eye.state.pos[2])
 

@@ -13,7 +13,10 @@ The vertex shader computes the light as :func:`dynfx.clouds.puff.shade` does (fi
 two-sided, PFTE_BLEND texture blend): exact per polygon for the classic form, at the eight corners of
 the sprite, whose normals bulge towards the eye like the sphere it stands for. Everything per
 fragment is one texture fetch and the blend (the software renderer is fill-bound). It reads the scene's fog from the shader inputs that
-:func:`dynfx.viewer.atmosphere.apply_atmosphere` sets on ``render``.
+:func:`dynfx.viewer.atmosphere.apply_atmosphere` sets on ``render``. A natural cloud's puffs
+(given ``normals=``, their outward directions in their clouds) are lit as one body: their normal
+bent towards the outward one, their whole colour dimmed by their height shade and on the side
+away from the sun, a firmer edge, each texture turned (see :func:`dynfx.clouds.puff.shade`).
 
 :class:`NodePerPuff` draws the same puffs the Performer way, one scene node per puff with
 fixed-function state; it is the benchmark's baseline.
@@ -28,6 +31,8 @@ import numpy as np
 import numpy.typing as npt
 
 from dynfx.clouds.puff import (
+    CLOUD_BEND,
+    CLOUD_SHADOW,
     Light,
     Material,
     PuffGeometry,
@@ -37,6 +42,9 @@ from dynfx.clouds.puff import (
 )
 
 ASSETS = Path(__file__).resolve().parent / "assets"
+# A natural cloud's puff (one given a normal) takes the texture's alpha through a smoothstep
+# between these: a firmer edge, as a cumulus's lobes have (the thesis's puffs keep the soft one).
+NATURAL_EDGE = (0.0, 0.6)
 SHADERS = Path(__file__).resolve().parent / "shaders"
 FORMS = ("sprite", "classic")
 
@@ -47,6 +55,8 @@ NEAR_CUT = 0.3
 _VERT = """
 #version 330
 #define NEAR_CUT %(near)s
+#define CLOUD_BEND %(bend)s
+#define CLOUD_SHADOW %(shadow)s
 uniform mat4 p3d_ModelViewProjectionMatrix;
 uniform mat4 p3d_ModelViewMatrix;
 uniform mat4 p3d_ProjectionMatrix;
@@ -73,13 +83,34 @@ out vec3 lit_front;
 out vec3 lit_back;
 out float fog_f;
 out float near_fade;
+out float through;  // natural clouds: what the cloud lets through to this puff (whole colour)
+flat out int natural;
+vec4 sh;            // the puff's place in its cloud: outward normal (xyz), height shade (w)
 vec3 light(vec3 n) {
     return clamp((model_ambient + sun_ambient) * puff_ambient
                  + max(dot(n, sun_dir), 0.0) * sun_color * puff_diffuse, 0.0, 1.0);
 }
+vec3 bent(vec3 n) {
+    // a natural cloud's puff is lit as part of its cloud: its own normal turned towards its
+    // outward direction in the cloud (buried puffs, with shorter normals, turn less)
+    float e = length(sh.xyz);
+    if (e < 1e-6) {
+        return n;
+    }
+    vec3 u = sh.xyz / e;
+    vec3 m = mix(n, u, CLOUD_BEND * e);
+    return length(m) > 1e-4 ? normalize(m) : u;
+}
 void main() {
     vec4 d = texelFetch(puff_data, gl_InstanceID);
+    sh = texelFetch(puff_shade, gl_InstanceID);
     uv = p3d_MultiTexCoord0;
+    if (dot(sh.xyz, sh.xyz) > 1e-12) {
+        // a natural cloud's puffs vary in size: turn each one's texture by an angle its size
+        // gives, so that neighbours do not repeat one picture (stable while the cloud drifts)
+        float a = 6.2831853 * fract(sin(d.w * 12.9898) * 43758.5453);
+        uv = vec2(0.5) + mat2(cos(a), sin(a), -sin(a), cos(a)) * (uv - vec2(0.5));
+    }
     vec3 pos_view;
     // a puff the eye is inside fades out instead of filling the view with one smeared sprite
     float dc = length((p3d_ModelViewMatrix * vec4(d.xyz, 1.0)).xyz);
@@ -91,20 +122,29 @@ void main() {
         gl_Position = p3d_ProjectionMatrix * c;
         // the sprite is lit as the sphere it stands for: corner normals bulge towards the eye
         vec3 nv = normalize(vec3(0.7 * p3d_Vertex.xy, 0.5));
-        lit_front = light(normalize(mat3(p3d_ModelViewMatrixInverse) * nv));
+        lit_front = light(bent(normalize(mat3(p3d_ModelViewMatrixInverse) * nv)));
         lit_back = lit_front;
     } else {
         vec4 p = vec4(d.xyz + p3d_Vertex.xyz * d.w, 1.0);
         pos_view = (p3d_ModelViewMatrix * p).xyz;
         gl_Position = p3d_ModelViewProjectionMatrix * p;
         // one normal per polygon: the light is exact per vertex; two-sided turns it round
-        lit_front = light(p3d_Normal);
-        lit_back = two_sided == 1 ? light(-p3d_Normal) : lit_front;
+        lit_front = light(bent(p3d_Normal));
+        lit_back = two_sided == 1 ? light(bent(-p3d_Normal)) : lit_front;
     }
-    // the puff's place in its cloud: darker towards the base (CloudDesign.puff_shades)
-    float shade = texelFetch(puff_shade, gl_InstanceID).r;
-    lit_front *= shade;
-    lit_back *= shade;
+    // the puff's place in its cloud: darker towards the base (CloudDesign.puff_shades). The
+    // thesis's clouds (no normal) shade the lit colour; a natural cloud's puff is dimmed whole,
+    // texture included, by its height and by how far it lies on the side away from the sun
+    float e = length(sh.xyz);
+    through = 1.0;
+    natural = e < 1e-6 ? 0 : 1;
+    if (e < 1e-6) {
+        lit_front *= sh.w;
+        lit_back *= sh.w;
+    } else {
+        float sunward = clamp(0.5 + 0.5 * dot(sh.xyz / e, sun_dir), 0.0, 1.0);
+        through = sh.w * mix(1.0 - CLOUD_SHADOW, 1.0, mix(0.5, sunward, e));
+    }
     if (texture_only == 1) {
         lit_front = vec3(-1.0);
     }
@@ -117,6 +157,7 @@ void main() {
 
 _FRAG = """
 #version 330
+#define EDGE vec2(%(edge)s)
 uniform sampler2D p3d_Texture0;
 uniform float puff_alpha;
 uniform vec4 fog_color;
@@ -125,6 +166,8 @@ in vec3 lit_front;
 in vec3 lit_back;
 in float fog_f;
 in float near_fade;
+in float through;
+flat in int natural;
 out vec4 frag;
 void main() {
     vec4 tex = texture(p3d_Texture0, uv);
@@ -134,6 +177,10 @@ void main() {
     } else {
         vec3 lit = gl_FrontFacing ? lit_front : lit_back;
         c = vec4(lit * (1.0 - tex.rgb) + tex.rgb, puff_alpha * tex.a);  // PFTE_BLEND, white
+        if (natural == 1) {  // a natural cloud's puff: dimmed by its cloud, a firmer edge
+            c.rgb *= through;
+            c.a = puff_alpha * smoothstep(EDGE.x, EDGE.y, tex.a);
+        }
     }
     frag = vec4(mix(fog_color.rgb, c.rgb, fog_f), c.a * near_fade);
 }
@@ -223,8 +270,13 @@ class PuffField:
         self.nodepath.setTwoSided(True)
         self.nodepath.setLightOff(1)
         self.nodepath.setBin("transparent", 10)
-        vert = _VERT % {"near": repr(NEAR_CUT)}
-        self.nodepath.setShader(Shader.make(Shader.SL_GLSL, vert, _FRAG))
+        vert = _VERT % {
+            "near": repr(NEAR_CUT),
+            "bend": repr(CLOUD_BEND),
+            "shadow": repr(CLOUD_SHADOW),
+        }
+        frag = _FRAG % {"edge": ", ".join(map(repr, NATURAL_EDGE))}
+        self.nodepath.setShader(Shader.make(Shader.SL_GLSL, vert, frag))
         self.nodepath.setTexture(texture if texture is not None else load_puff_texture(), 1)
         self.nodepath.setShaderInput("sprite", 1 if form == "sprite" else 0)
         self._camera = camera
@@ -245,8 +297,8 @@ class PuffField:
 
         tex = Texture("puff-data")
         tex.setupBufferTexture(capacity, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic)
-        shade = Texture("puff-shade")
-        shade.setupBufferTexture(capacity, Texture.T_float, Texture.F_r32, GeomEnums.UH_dynamic)
+        shade = Texture("puff-shade")  # outward normal in its cloud (xyz) and height shade (w)
+        shade.setupBufferTexture(capacity, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic)
         self._buffer = tex
         self._shade_buffer = shade
         self._capacity = capacity
@@ -265,7 +317,11 @@ class PuffField:
             return
         self.nodepath.setShaderInput("fog_on", 1 if on else 0)
 
-    def set_material(self, material: Material, light: Light) -> None:
+    def set_material(
+        self, material: Material, light: Light, sun: npt.ArrayLike | None = None
+    ) -> None:
+        """The puffs' material and light; ``sun`` (a vector towards the sun) overrides the
+        light's quadrant, for a scene whose sun is elsewhere (the battlefield's)."""
         np_ = self.nodepath
         np_.setShaderInput("puff_ambient", _rgb(material.ambient))
         np_.setShaderInput("puff_diffuse", _rgb(material.diffuse))
@@ -274,7 +330,12 @@ class PuffField:
         np_.setShaderInput("sun_ambient", _rgb(light.sun_ambient))
         np_.setShaderInput("sun_color", _rgb(light.sun_color))
         np_.setShaderInput("model_ambient", _rgb(light.model_ambient))
-        np_.setShaderInput("sun_dir", _rgb(tuple(sun_direction(light.quadrant).tolist())))
+        if sun is None:
+            towards = sun_direction(light.quadrant).astype(np.float64)
+        else:
+            towards = np.asarray(sun, dtype=np.float64).reshape(3)
+            towards = towards / max(float(np.linalg.norm(towards)), 1e-12)
+        np_.setShaderInput("sun_dir", _rgb((towards[0], towards[1], towards[2])))
         np_.setShaderInput("two_sided", 1 if light.two_sided else 0)
 
     def eye_position(self) -> npt.NDArray[np.float64]:
@@ -294,17 +355,24 @@ class PuffField:
         light: Light | None = None,
         eye: npt.ArrayLike | None = None,
         shades: npt.ArrayLike | None = None,
+        normals: npt.ArrayLike | None = None,
     ) -> None:
         """Draw puffs at ``centers`` (n, 3) with radii ``sizes`` (n,) this frame, far ones first.
 
         ``shades`` (n,) multiplies each puff's lit colour (default 1: all alike); see
         :meth:`dynfx.clouds.cloudfile.CloudDesign.puff_shades` for Wang's top-to-bottom shading.
+        ``normals`` (n, 3), each puff's outward direction in its cloud (default none, the
+        thesis's lighting; :meth:`~dynfx.clouds.cloudfile.CloudDesign.puff_normals`), light a
+        natural cloud as one body: the puffs on its sunny side bright, those on the far side and
+        the base dimmed whole, texture included (:func:`dynfx.clouds.puff.shade` is the
+        reference). Both stay on the GPU's side: one buffer fetch per vertex.
         """
         c = np.asarray(centers, dtype=np.float32).reshape(-1, 3)
         s = np.broadcast_to(np.asarray(sizes, dtype=np.float32), (c.shape[0],))
-        sh = np.broadcast_to(
-            np.asarray(1.0 if shades is None else shades, dtype=np.float32), (c.shape[0],)
-        )
+        sh = np.zeros((c.shape[0], 4), dtype=np.float32)
+        sh[:, 3] = 1.0 if shades is None else np.asarray(shades, dtype=np.float32)
+        if normals is not None:
+            sh[:, :3] = np.asarray(normals, dtype=np.float32).reshape(-1, 3)
         n = c.shape[0]
         if n > self._capacity:
             self._grow(max(n, 2 * self._capacity))

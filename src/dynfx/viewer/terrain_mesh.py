@@ -119,6 +119,28 @@ def crater_tint(
     return out
 
 
+#: the ground's detail texture: size, and lattice cells across it of each channel (R tufts,
+#: G grain, B patches, A smaller patches); the shader samples it at two scales
+DETAIL_SIZE = 256
+DETAIL_CELLS = (8, 32, 4, 16)
+
+
+def ground_detail(size: int = DETAIL_SIZE, seed: int = 7) -> npt.NDArray[np.uint8]:
+    """The ground's detail texture (size, size, 4) RGBA uint8, tiling: four channels of value
+    noise of different grain (:data:`DETAIL_CELLS`), mean about 0.5. The terrain's shader turns
+    them into grass tufts and grain (one sample every few metres) and into patches of soil and
+    dry grass (another sample over kilometres), so that flat ground is not one colour."""
+    from dynfx.clouds.texture import tile_noise
+
+    octaves = (3, 2, 3, 3)
+    chans = [
+        tile_noise(size, c, o, seed + i)
+        for i, (c, o) in enumerate(zip(DETAIL_CELLS, octaves, strict=True))
+    ]
+    out: npt.NDArray[np.uint8] = np.round(np.stack(chans, axis=-1) * 255.0).astype(np.uint8)
+    return out
+
+
 def _node_noise(shape: tuple[int, ...], seed: int = 11) -> F64:
     """A fixed pattern in [-1, 1] per node, smoothed over neighbours (patches a few cells wide)."""
     rng = np.random.default_rng(seed)
@@ -612,6 +634,7 @@ __all__ = [
     "ChunkKey",
     "TerrainMesher",
     "grid_normals",
+    "ground_detail",
     "crater_tint",
     "land_colours",
     "strided",

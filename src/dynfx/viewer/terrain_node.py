@@ -3,7 +3,9 @@
 The arrays come from :class:`dynfx.viewer.terrain_mesh.TerrainMesher`. One shader draws every
 chunk: light per vertex from the scene's lights (``p3d_LightSource``: the sun, and the ambient
 light), the sun's glint on water per fragment, the 1 km grid lines drawn into the surface (so they
-follow the relief and never z-fight with it), and fog per fragment from the same inputs the puffs
+follow the relief and never z-fight with it), the grass-and-soil detail texture on land
+(:data:`DETAIL_GLSL`: all of it on a flat colour, less on real terrain), and fog per fragment from
+the same inputs the puffs
 and the stratus sheets read (``fog_on``, ``fog_color``, ``fog_range``; see
 :mod:`dynfx.viewer.atmosphere`). Around the world's box a *surround* continues the ground to the
 horizon: each edge node's height and colour (the sea at its datum where the edge is under water)
@@ -33,6 +35,7 @@ from dynfx.viewer.terrain_mesh import (
     ChunkArrays,
     ChunkKey,
     TerrainMesher,
+    ground_detail,
 )
 
 #: grid lines every this many metres (0: none)
@@ -92,7 +95,37 @@ void main() {
 """
 )
 
-_FRAG = """
+# The ground's detail (grass and soil on land; :func:`ground_detail`): ``detail`` = strength (0:
+# none), metres per tile of the near sample, metres per tile of the far sample, share of soil
+# patches. Two texture fetches a pixel; the mipmaps fade the grain out with distance.
+DETAIL_GLSL = """
+uniform sampler2D ground_detail;
+uniform vec4 detail;
+uniform vec3 soil_tint;
+vec3 ground_albedo(vec3 base, vec2 xy) {
+    if (detail.x <= 0.0) {
+        return base;
+    }
+    // two samples, turned different ways and at scales 1 : 13 apart, so neither's tiles line up
+    vec4 f = texture(ground_detail, mat2(0.906, 0.423, -0.423, 0.906) * xy / detail.y);
+    vec4 p = texture(ground_detail, mat2(0.766, -0.643, 0.643, 0.766) * xy / detail.z + 0.37);
+    float green = clamp((base.g - max(base.r, base.b)) * 8.0, 0.0, 1.0);
+    float soil = smoothstep(0.55, 0.8, p.b) * detail.w * green;
+    float dry = smoothstep(0.5, 0.85, p.a) * 0.6 * detail.w * green;
+    vec3 c = mix(base, base * soil_tint, soil);
+    c = mix(c, base * vec3(1.12, 1.07, 0.85), dry * (1.0 - soil));
+    float grain = (f.g - 0.5) * 0.45 + (f.r - 0.5) * 0.5 + (p.a - 0.5) * 0.25 + (p.b - 0.5) * 0.2;
+    return c * (1.0 + detail.x * grain);
+}
+"""
+#: the detail's defaults: flat ground (one colour) gets all of it, real terrain (coloured by
+#: elevation and slope) less; near sample every 240 m, far sample every 3.1 km
+DETAIL_FLAT = (1.0, 240.0, 3100.0, 0.8)
+DETAIL_TERRAIN = (0.6, 240.0, 3100.0, 0.4)
+SOIL_TINT = (1.25, 1.0, 0.7)
+
+_FRAG = (
+    """
 #version 330
 uniform vec4 fog_color;
 uniform vec2 fog_range;
@@ -107,8 +140,12 @@ in vec3 v_half;
 in vec3 v_glint;
 in vec2 v_xy;
 out vec4 frag;
+"""
+    + DETAIL_GLSL
+    + """
 void main() {
-    vec3 c = v_color.rgb * v_light;
+    vec3 albedo = v_color.a < 0.75 ? v_color.rgb : ground_albedo(v_color.rgb, v_xy);
+    vec3 c = albedo * v_light;
     c += v_glint * pow(max(dot(v_normal, normalize(v_half)), 0.0), 80.0);  // water's glint
     if (grid_step > 0.0) {
         vec2 g = abs(fract(v_xy / grid_step + 0.5) - 0.5) * grid_step;  // metres to a line
@@ -126,6 +163,38 @@ void main() {
     frag = vec4(c, 1.0);
 }
 """
+)
+
+_DETAIL_TEXTURE: list[Any] = []
+
+
+def ground_detail_texture() -> Any:
+    """The detail texture (:func:`~dynfx.viewer.terrain_mesh.ground_detail`) as a Panda3D
+    texture: repeating, mipmapped (made once a process)."""
+    if _DETAIL_TEXTURE:
+        return _DETAIL_TEXTURE[0]
+    from panda3d.core import SamplerState, Texture
+
+    img = ground_detail()
+    size = img.shape[0]
+    tex = Texture("ground-detail")
+    tex.setup2dTexture(size, size, Texture.T_unsigned_byte, Texture.F_rgba8)
+    bgra = np.ascontiguousarray(img[::-1, :, [2, 1, 0, 3]])  # Panda3D: rows bottom up, BGRA
+    tex.setRamImage(bgra.tobytes())
+    tex.setWrapU(SamplerState.WM_repeat)
+    tex.setWrapV(SamplerState.WM_repeat)
+    # bilinear in the nearer mipmap level: noise looks the same as trilinear, at fewer fetches
+    tex.setMinfilter(SamplerState.FT_linear_mipmap_nearest)
+    tex.setMagfilter(SamplerState.FT_linear)
+    _DETAIL_TEXTURE.append(tex)
+    return tex
+
+
+def set_detail(node: Any, detail: tuple[float, float, float, float]) -> None:
+    """Give ``node``'s ground shader (:data:`DETAIL_GLSL`) its detail inputs; strength 0: none."""
+    node.setShaderInput("ground_detail", ground_detail_texture())
+    node.setShaderInput("detail", tuple(float(v) for v in detail))
+    node.setShaderInput("soil_tint", SOIL_TINT)
 
 
 @dataclass(frozen=True)
@@ -213,7 +282,11 @@ class TerrainNode:
         surround: bool = True,
         chunk: int = CHUNK_CELLS,
         strides: tuple[int, ...] = STRIDES,
+        detail: tuple[float, float, float, float] | None = None,
     ) -> None:
+        """``detail``: the grass-and-soil texture's strength, near and far tile (metres) and
+        soil share (default :data:`DETAIL_FLAT` for a flat colour, else :data:`DETAIL_TERRAIN`;
+        strength 0: none)."""
         from panda3d.core import GeomNode, LODNode, Point3
 
         self.ground = ground
@@ -223,6 +296,9 @@ class TerrainNode:
         self.root.setShader(terrain_shader(), 1)
         self.root.setShaderInput("grid_step", float(grid_step))
         self.root.setShaderInput("grid_color", grid_color)
+        if detail is None:
+            detail = DETAIL_FLAT if flat_colour is not None else DETAIL_TERRAIN
+        set_detail(self.root, detail)
         self.chunks = self.root.attachNewNode("chunks")
         self._levels: dict[ChunkKey, list[Any]] = {}
         self.triangles: dict[ChunkKey, list[int]] = {}
@@ -305,11 +381,16 @@ def add_sun(
 
 
 __all__ = [
+    "DETAIL_FLAT",
+    "DETAIL_GLSL",
+    "DETAIL_TERRAIN",
     "GRID_STEP_M",
     "TerrainNode",
     "ViewGround",
     "add_sun",
+    "ground_detail_texture",
     "make_geom",
+    "set_detail",
     "terrain_shader",
     "view_ground",
 ]

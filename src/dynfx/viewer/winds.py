@@ -28,7 +28,7 @@ from dynfx.viewer.eye import EyeState, MouseEye
 from dynfx.viewer.scene import flat_background
 from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.winds.cells import CellField
-from dynfx.winds.population import CloudState, puff_positions, step
+from dynfx.winds.population import CloudState, step
 
 if TYPE_CHECKING:  # pragma: no cover
     from dynfx.clouds.cloudfile import CloudDesign
@@ -259,8 +259,9 @@ class WindsTool(Tool):
         self._trail_drawn = -1
         self._arrow_time = -1e9
         self._restarted = np.zeros(self.state.count, bool)
-        self.sizes = np.tile(self.layout.sizes, self.state.count)
-        self.puff_count = self.layout.total_puffs
+        self.cloud_puffs = scenario.puffs  # every puff: its cloud, offset, size, shade, normal
+        self.sizes = self.cloud_puffs.sizes
+        self.puff_count = self.cloud_puffs.total_puffs
         self._centers = np.empty((self.puff_count, 3), np.float32)
 
     # ----- set-up ---------------------------------------------------------------------------
@@ -298,6 +299,15 @@ class WindsTool(Tool):
             app.render, self.puff_count, form=self.design.form, camera=app.camera
         )
         self.puffs.set_material(self.design.material, self.design.light)
+        from dynfx.clouds.puff import sun_direction
+        from dynfx.viewer.sky import SkyNode
+
+        self.sky = SkyNode(
+            app.base,
+            sun_direction(self.design.light.quadrant),
+            self.design.atmosphere,
+            behind=self.terrain_ground is None,  # the flat world's cards write no depth
+        )
         self._apply_atmosphere = apply_atmosphere
         self.eye.apply(app.camera)
 
@@ -427,8 +437,9 @@ class WindsTool(Tool):
             if fog is not None:
                 app.render.setFog(fog)
             self._apply_atmosphere(app, self.design.atmosphere, self.eye.state.pos[2])
-        puff_positions(self.state.position, self.layout.offsets, out=self._centers)
-        self.puffs.update(self._centers, self.sizes)
+        p = self.cloud_puffs
+        p.centres(self.state.position, out=self._centers)
+        self.puffs.update(self._centers, self.sizes, shades=p.shades, normals=p.normals)
         for np_, on in (
             (self.boundaries.nodepath, self.show_boundaries),
             (self.labels, self.show_boundaries),
@@ -493,7 +504,7 @@ class WindsTool(Tool):
         cloud = (
             "default 5-puff cloud (file has > 50 puffs)"
             if lay.default_used
-            else f"{self.design.distribution.value} depth {self.design.depth}"
+            else f"{self.design.distribution.value.replace('_', ' ')} depth {self.design.depth}"
         )
         return [
             "Wind Vector Simulator",

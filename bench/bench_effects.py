@@ -2,11 +2,13 @@
 beside the same view without effects (today's rendering before them). Prints one JSON document.
 
 The contenders run the real :class:`dynfx.viewer.battlefield.BattlefieldTool` on a fake exercise
-(a real player engine and real target explosions, no sockets): the exercise's default cloud (40
-puffs of 60 m, 50 clouds: 2000 puffs), the default target model at (5000, 5000), hit at 0.5 s; a
-ground detonation 40 m away at 1.0 s (a crater and, with effects, its dust plume); a missile flying
-past. The eye is where the director puts it for an explosion (38 m away, 14 m up). The exercise's
-clock advances 1/30 s a frame, so every contender draws the same moments:
+(:mod:`dynfx.exercise.staged`: a real player engine and real target explosions, no sockets): the
+exercise's default sky (the fair-weather field, :func:`dynfx.clouds.presets.fair_weather_field`:
+50 varied cumulus of 13-50 puffs, about 1500 puffs of 40-90 m), the default target model at
+(5000, 5000), hit at 0.5 s; a ground detonation 40 m away at 1.0 s (a crater and, with effects,
+its dust plume); a missile flying past. The eye is where the director puts it for an explosion
+(38 m away, 14 m up). The exercise's clock advances 1/30 s a frame, so every contender draws the
+same moments:
 
 - ``today``: ``BattlefieldTool(effects=False)``: fragments and the crater disc only, missiles as
   crosses (the view before fire, smoke, dust, scorch marks, missile bodies and trails);
@@ -47,104 +49,29 @@ FIRE_S = 1.3  # the fireball's phase after the hit
 
 
 def fake_exercise(model: str, out: Path) -> Any:
-    """A runtime (see :class:`dynfx.viewer.battlefield.Runtime`) on a clock of 1/30 s a tick."""
+    """The staged exercise (:mod:`dynfx.exercise.staged`) on a clock of 1/30 s a tick: the
+    target hit at HIT_AT, a ground detonation and its crater 40 m away at BURST_AT, a missile
+    flying past, 40 m up at its highest."""
     import random
 
-    from dynfx.dis import Detonation
-    from dynfx.dis.enums import DetonationResult, ObjectType
-    from dynfx.exercise.blasts import TargetExplosions
-    from dynfx.exercise.plan import ExercisePlan
-    from dynfx.exercise.targets import Target
-    from dynfx.terrain.matrix import Record
-    from dynfx.terrain.missile import missile_state_pdu, plan_flight
-    from dynfx.terrain.player import Player, PlayerConfig
-    from dynfx.viewer.models import load_explodable
+    from dynfx.exercise.staged import StagedExercise
+    from dynfx.terrain.missile import plan_flight
 
-    target = Target(
-        entity=(1, 100, 1), position=(5000.0, 5000.0, 0.0), heading_deg=30.0, model=model
+    flight = plan_flight(
+        random.Random(3),
+        (4700.0, 4900.0, 0.0),
+        0.2,
+        5,
+        9,
+        speed=150.0,
+        target=(5300.0, 5020.0, 0.0),
     )
-    plan = ExercisePlan(players=1, duration_s=60.0, targets=(target,), out_dir=str(out))
-    form = load_explodable(model, on_warning=lambda w: None)
-
-    class Host:
-        def __init__(self) -> None:
-            self.now = 0.0
-            self.plan = plan
-            self.engine = Player(
-                PlayerConfig(site=1, host=60, terrain_manager=(1, 1)), wall=lambda: 1.7e9 + self.now
-            )
-            self.blasts = TargetExplosions(plan.targets, {model: form}, frame=self.engine.frame)
-            # past the eye, from left to right, 40 m up at its highest
-            self.flight = plan_flight(
-                random.Random(3),
-                (4700.0, 4900.0, 0.0),
-                0.2,
-                5,
-                9,
-                speed=150.0,
-                target=(5300.0, 5020.0, 0.0),
-            )
-
-        def clock(self) -> float:
-            return self.now
-
-    class Runtime:
-        def __init__(self) -> None:
-            self.host = Host()
-            self.done: set[str] = set()
-
-        def elapsed(self) -> float:
-            return self.host.now
-
-        def tick(self) -> bool:
-            h = self.host
-            h.now += 1.0 / 30.0
-            f = h.flight
-            if f.launched <= h.now < f.lands:
-                pdu = missile_state_pdu(f, h.now, (1, 60), h.engine.frame)
-                h.engine.entities.update(pdu, h.now)
-            elif h.now >= f.lands:
-                h.engine.entities.remove((1, 60, f.number))
-            frame = h.engine.frame
-            if h.now >= HIT_AT and "hit" not in self.done:
-                self.done.add("hit")
-                hit = tuple(float(v) for v in frame.to_ecef([5000.0, 5000.0, 1.2]))
-                pdu = Detonation(
-                    firing_entity_id=(1, 60, 1),
-                    target_entity_id=target.entity,
-                    event_id=(1, 60, 7),
-                    location=hit,
-                    detonation_result=DetonationResult.ENTITY_IMPACT,
-                )
-                h.blasts.observe(pdu, h.now)
-            if h.now >= BURST_AT and "burst" not in self.done:
-                self.done.add("burst")
-                at = (4985.0, 5040.0, 0.0)
-                p = tuple(float(v) for v in frame.to_ecef(list(at)))
-                pdu = Detonation(
-                    firing_entity_id=(1, 60, 1),
-                    target_entity_id=(0, 0, 0),
-                    event_id=(1, 60, 8),
-                    location=p,
-                    detonation_result=DetonationResult.GROUND_IMPACT,
-                )
-                h.blasts.observe(pdu, h.now)
-                h.engine.matrix.apply(
-                    Record(
-                        (1, 1),
-                        1,
-                        1,
-                        object_type=ObjectType.CRATER,
-                        location=at,
-                        length=(-4.0, 4.0),
-                        width=(-4.0, 4.0),
-                        height=(-1.5, 0.0),
-                    )
-                )
-            h.blasts.advance(h.now)
-            return True
-
-    return Runtime()
+    return (
+        StagedExercise(model, 1.0 / 30.0, out)
+        .hit(HIT_AT, (1, 60, 7), (5000.0, 5000.0, 1.2))
+        .burst(BURST_AT, (1, 60, 8), (4985.0, 5040.0, 0.0))
+        .fly(flight)
+    )
 
 
 class App:
@@ -189,17 +116,16 @@ def child(contender: str, frames: int, size: tuple[int, int], model: str, shot: 
     from dynfx.viewer.battlefield import BattlefieldTool
     from dynfx.viewer.director import close_look
     from dynfx.viewer.eye import EyeState
-    from dynfx.winds.scenario import make_scenario
+    from dynfx.winds.scenario import scenario_for
 
     base = open_offscreen(size, near=1.0, far=60_000.0)
     out = Path(tempfile.mkdtemp(prefix="bench-effects-"))
     runtime = fake_exercise(model, out)
     design = default_cloud()
-    centres, sizes = design.puffs()
     tool = BattlefieldTool(
         runtime,
         design,
-        make_scenario(centres, sizes, None, seed=1),
+        scenario_for(design, None, seed=1),
         out / "shots",
         stratus_climb_at=None,
         effects=contender != "today",

@@ -6,12 +6,14 @@ tests/viewer/test_effects_view.py: run as a script, it draws them into a folder.
     python tests/viewer/effects_pictures.py exercise OUT WIDTH HEIGHT MODEL
     python tests/viewer/effects_pictures.py shadows OUT WIDTH HEIGHT MODEL
     python tests/viewer/effects_pictures.py simultaneous OUT WIDTH HEIGHT MODEL
+    python tests/viewer/effects_pictures.py crater OUT WIDTH HEIGHT MODEL
 
 ``blowup``: the explosions harness on ``MODEL``, photographed before the shot, during the fireball
 and after it (smoke, fragments on the ground); ``missile``: the battlefield view of a fake exercise
 (a real player engine and real target explosions, no sockets) beside a missile in flight;
 ``exercise``: that view where the director looks at an explosion, with a ground detonation behind
-it; ``shadows``: the harness with ``--shadows``; ``simultaneous``: four models exploding at once.
+it; ``shadows``: the harness with ``--shadows``; ``simultaneous``: four models exploding at once;
+``crater``: a crater close up, on the flat ground.
 """
 
 from __future__ import annotations
@@ -71,93 +73,34 @@ def blowup(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
 def missile(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
     """The battlefield view beside a missile 2.1 s into its flight; a ground detonation behind."""
     from dynfx.clouds.cloudfile import CloudDesign
-    from dynfx.dis import Detonation
-    from dynfx.dis.enums import DetonationResult, ObjectType
-    from dynfx.exercise.blasts import TargetExplosions
-    from dynfx.exercise.plan import ExercisePlan
-    from dynfx.exercise.targets import Target
-    from dynfx.terrain.matrix import Record
-    from dynfx.terrain.missile import missile_state_pdu, plan_flight
-    from dynfx.terrain.player import Player, PlayerConfig
+    from dynfx.exercise.staged import StagedExercise
+    from dynfx.terrain.missile import plan_flight
     from dynfx.viewer.battlefield import BattlefieldTool
     from dynfx.viewer.eye import EyeState
-    from dynfx.viewer.models import load_explodable
     from dynfx.viewer.shell import ViewerApp, ViewerOptions
     from dynfx.winds.scenario import make_scenario
 
-    target = Target((1, 100, 1), (5000.0, 5000.0, 0.0), 30.0, model)
-    plan = ExercisePlan(players=1, duration_s=60.0, targets=(target,), out_dir=str(out))
-    form = load_explodable(model, on_warning=lambda w: None)
     frames = 42  # the picture: 2.1 s into the flight
-    burst = (5060.0, 5150.0, 0.0)
-
-    class Host:
-        def __init__(self) -> None:
-            self.now = 0.0
-            self.plan = plan
-            cfg = PlayerConfig(site=1, host=60, terrain_manager=(1, 1))
-            self.engine = Player(cfg, wall=lambda: 1.7e9 + self.now)
-            self.blasts = TargetExplosions(plan.targets, {model: form}, frame=self.engine.frame)
-            self.flight = plan_flight(
-                random.Random(3),
-                (4700.0, 4700.0, 0.0),
-                0.0,
-                5,
-                9,
-                speed=150.0,
-                target=(5250.0, 5100.0, 0.0),
-            )
-
-        def clock(self) -> float:
-            return self.now
-
-    class Runtime:
-        def __init__(self) -> None:
-            self.host = Host()
-            self.burst = False
-
-        def elapsed(self) -> float:
-            return self.host.now
-
-        def tick(self) -> bool:
-            h = self.host
-            h.now += 1.0 / FRAME_RATE
-            f = h.flight
-            if h.now < f.lands:
-                h.engine.entities.update(
-                    missile_state_pdu(f, h.now, (1, 60), h.engine.frame), h.now
-                )
-            if h.now >= 0.6 and not self.burst:
-                self.burst = True
-                p = tuple(float(v) for v in h.engine.frame.to_ecef(list(burst)))
-                pdu = Detonation(
-                    firing_entity_id=(1, 61, 1),
-                    target_entity_id=(0, 0, 0),
-                    event_id=(1, 61, 3),
-                    location=p,
-                    detonation_result=DetonationResult.GROUND_IMPACT,
-                )
-                h.blasts.observe(pdu, h.now)
-                h.engine.matrix.apply(
-                    Record(
-                        (1, 1),
-                        1,
-                        1,
-                        object_type=ObjectType.CRATER,
-                        location=burst,
-                        length=(-4.0, 4.0),
-                        width=(-4.0, 4.0),
-                        height=(-1.5, 0.0),
-                    )
-                )
-            h.blasts.advance(h.now)
-            return True
+    flight = plan_flight(
+        random.Random(3),
+        (4700.0, 4700.0, 0.0),
+        0.0,
+        5,
+        9,
+        speed=150.0,
+        target=(5250.0, 5100.0, 0.0),
+    )
+    stage = (
+        StagedExercise(model, 1.0 / FRAME_RATE, out)
+        .fly(flight)
+        .burst(0.6, (1, 61, 3), (5060.0, 5150.0, 0.0))
+    )
 
     class Beside(BattlefieldTool):
         def setup(self, app: Any) -> None:
             super().setup(app)
             self.mode = "free"
-            f = self.host.flight
+            f = flight
             last = frames / FRAME_RATE  # the host's clock when the last frame is drawn
             p = np.array(f.position(last))
             v = np.array(f.velocity(last))
@@ -172,9 +115,8 @@ def missile(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
 
     design = CloudDesign(puff_count=10, scale=60.0)
     centres, sizes = design.puffs()
-    runtime = Runtime()
     tool = Beside(
-        runtime,
+        stage,
         design,
         make_scenario(centres, sizes, None, seed=1),
         out / "shots",
@@ -258,89 +200,19 @@ def exercise(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
     fireball), 2.6 s (the plume of dust, the smoke rising) and 8 s (the smoke column drifting,
     the scorch mark, the fragments on the ground)."""
     from dynfx.clouds.cloudfile import CloudDesign
-    from dynfx.dis import Detonation
-    from dynfx.dis.enums import DetonationResult, ObjectType
-    from dynfx.exercise.blasts import TargetExplosions
-    from dynfx.exercise.plan import ExercisePlan
-    from dynfx.exercise.targets import Target
-    from dynfx.terrain.matrix import Record
-    from dynfx.terrain.player import Player, PlayerConfig
+    from dynfx.exercise.staged import TARGET_AT, StagedExercise
     from dynfx.viewer.battlefield import BattlefieldTool
     from dynfx.viewer.director import close_look
     from dynfx.viewer.eye import EyeState
-    from dynfx.viewer.models import load_explodable
     from dynfx.viewer.shell import ViewerApp, ViewerOptions
     from dynfx.winds.scenario import make_scenario
 
-    target = Target((1, 100, 1), (5000.0, 5000.0, 0.0), 30.0, model)
-    plan = ExercisePlan(players=1, duration_s=60.0, targets=(target,), out_dir=str(out))
-    form = load_explodable(model, on_warning=lambda w: None)
-    burst = (5010.0, 4970.0, 0.0)  # beyond the target, to the left
     shots = {"exercise-fire": 1.1, "exercise-dust": 2.6, "exercise-smoke": 8.0}
-
-    class Host:
-        def __init__(self) -> None:
-            self.now = 0.0
-            self.plan = plan
-            cfg = PlayerConfig(site=1, host=60, terrain_manager=(1, 1))
-            self.engine = Player(cfg, wall=lambda: 1.7e9 + self.now)
-            self.blasts = TargetExplosions(plan.targets, {model: form}, frame=self.engine.frame)
-
-        def clock(self) -> float:
-            return self.now
-
-    class Runtime:
-        def __init__(self) -> None:
-            self.host = Host()
-            self.done: set[str] = set()
-
-        def elapsed(self) -> float:
-            return self.host.now
-
-        def tick(self) -> bool:
-            h = self.host
-            h.now += 1.0 / FRAME_RATE
-            fr = h.engine.frame
-            if h.now >= 0.5 and "hit" not in self.done:
-                self.done.add("hit")
-                hit = tuple(float(v) for v in fr.to_ecef([5000.0, 5000.0, 1.2]))
-                h.blasts.observe(
-                    Detonation(
-                        firing_entity_id=(1, 60, 1),
-                        target_entity_id=target.entity,
-                        event_id=(1, 60, 7),
-                        location=hit,
-                        detonation_result=DetonationResult.ENTITY_IMPACT,
-                    ),
-                    h.now,
-                )
-            if h.now >= 1.0 and "burst" not in self.done:
-                self.done.add("burst")
-                p = tuple(float(v) for v in fr.to_ecef(list(burst)))
-                h.blasts.observe(
-                    Detonation(
-                        firing_entity_id=(1, 61, 1),
-                        target_entity_id=(0, 0, 0),
-                        event_id=(1, 61, 3),
-                        location=p,
-                        detonation_result=DetonationResult.GROUND_IMPACT,
-                    ),
-                    h.now,
-                )
-                h.engine.matrix.apply(
-                    Record(
-                        (1, 1),
-                        1,
-                        1,
-                        object_type=ObjectType.CRATER,
-                        location=burst,
-                        length=(-4.0, 4.0),
-                        width=(-4.0, 4.0),
-                        height=(-1.5, 0.0),
-                    )
-                )
-            h.blasts.advance(h.now)
-            return True
+    stage = (
+        StagedExercise(model, 1.0 / FRAME_RATE, out)
+        .hit(0.5, (1, 60, 7), (5000.0, 5000.0, 1.2))
+        .burst(1.0, (1, 61, 3), (5010.0, 4970.0, 0.0))  # beyond the target, to the left
+    )
 
     class Director(BattlefieldTool):
         taken: dict[str, str] = {}
@@ -348,7 +220,7 @@ def exercise(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
         def setup(self, app: Any) -> None:
             super().setup(app)
             self.mode = "free"
-            shot = close_look(target.position, 38.0, 14.0, 200.0)
+            shot = close_look(TARGET_AT, 38.0, 14.0, 200.0)
             app.camera.setPos(*shot.pos)
             app.camera.lookAt(*shot.look)
             self.eye.state = EyeState(
@@ -368,7 +240,7 @@ def exercise(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
     design = CloudDesign(puff_count=10, scale=60.0)
     centres, sizes = design.puffs()
     tool = Director(
-        Runtime(),
+        stage,
         design,
         make_scenario(centres, sizes, None, seed=1),
         out / "shots",
@@ -377,6 +249,49 @@ def exercise(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
     opts = ViewerOptions(offscreen=True, size=size, frames=400, frame_rate=FRAME_RATE)
     ViewerApp(tool, opts).run()
     return {"pictures": dict(tool.taken), "counts": tool.counts()}
+
+
+def crater(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
+    """A crater close up in the battlefield view, on the flat ground: a ground detonation at
+    0.2 s and the terrain manager's crater (6 m across, 2 m deep), 7 s later, when its plume
+    has settled; the eye 26 m from its middle, 9 m up."""
+    from dynfx.clouds.cloudfile import CloudDesign
+    from dynfx.exercise.staged import StagedExercise
+    from dynfx.viewer.battlefield import BattlefieldTool
+    from dynfx.viewer.director import close_look
+    from dynfx.viewer.eye import EyeState
+    from dynfx.viewer.shell import ViewerApp, ViewerOptions
+    from dynfx.winds.scenario import make_scenario
+
+    at = (4900.0, 4900.0, 0.0)  # away from the target
+    stage = StagedExercise(model, 1.0 / FRAME_RATE, out).burst(
+        0.2, (1, 61, 4), at, crater_radius=6.0, crater_depth=2.0
+    )
+    frames = round(7.2 * FRAME_RATE)
+
+    class Close(BattlefieldTool):
+        def setup(self, app: Any) -> None:
+            super().setup(app)
+            self.mode = "free"
+            shot = close_look(at, 26.0, 9.0, 200.0)
+            app.camera.setPos(*shot.pos)
+            app.camera.lookAt(*at)
+            self.eye.state = EyeState(
+                pos=shot.pos, heading=app.camera.getH(), pitch=app.camera.getP()
+            )
+
+    design = CloudDesign(puff_count=10, scale=60.0)
+    centres, sizes = design.puffs()
+    tool = Close(
+        stage, design, make_scenario(centres, sizes, None, seed=1), out / "shots",
+        stratus_climb_at=None,
+    )  # fmt: skip
+    path = out / "crater.png"
+    opts = ViewerOptions(
+        offscreen=True, size=size, frames=frames, frame_rate=FRAME_RATE, screenshot=path
+    )
+    ViewerApp(tool, opts).run()
+    return {"pictures": {"crater": str(path)}, "counts": tool.counts()}
 
 
 def main() -> None:
@@ -389,6 +304,7 @@ def main() -> None:
         "shadows": shadows,
         "exercise": exercise,
         "simultaneous": simultaneous,
+        "crater": crater,
     }[kind]
     doc = make(folder, (int(w), int(h)), model)
     print(json.dumps(doc))

@@ -38,6 +38,7 @@ GALLERY = {
     "exercise-smoke": "gallery-exercise-smoke.png",
     "shadows": "blowup-shadows.png",
     "simultaneous": "blowup-simultaneous.png",
+    "crater": "gallery-crater.png",
 }
 
 
@@ -163,6 +164,26 @@ def test_a_missile_in_flight_has_a_body_a_flame_and_a_trail(
     top, bottom = np.percentile(ys, 5), np.percentile(ys, 95)
     band[int(top) : int(bottom) + 1, int(np.percentile(xs, 95)) :] = True
     assert (body & band).sum() > 0.001 * h * w
+
+
+def test_a_crater_close_up_is_a_shaded_bowl_in_dug_earth_on_the_flat_ground(
+    tmp_path: Path, shared_data: Path
+) -> None:
+    img = load(make("crater", tmp_path, shared_data / "models" / "tank.FLT")["crater"])
+    h, w = img.shape[:2]
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    lum = img.mean(axis=2)
+    grass = (g > r + 0.03) & (g > b + 0.08)
+    earth = (r > g + 0.02) & (r > b + 0.1)  # brown: the rim's dug earth and the bowl's soil
+    middle = np.zeros_like(grass)
+    middle[int(0.3 * h) : int(0.8 * h), int(0.25 * w) : int(0.75 * w)] = True
+    assert grass[: int(0.3 * h)].mean() > 0.6  # the ground beyond is grass
+    assert earth[middle].mean() > 0.5  # the crater and its ejecta fill the middle
+    ground = np.median(lum[grass])
+    soil = lum[middle & earth]
+    assert np.percentile(soil, 5) < 0.6 * ground  # the bowl's shaded side and dark floor
+    assert np.percentile(soil, 95) > ground  # the sunlit rim, lighter than the grass
+    assert np.percentile(soil, 90) - np.percentile(soil, 10) > 0.15  # shaded, not one colour
 
 
 PUFFS = """

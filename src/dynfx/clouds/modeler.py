@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 from dynfx.clouds import atmosphere as atm
 from dynfx.clouds import presets
@@ -126,7 +127,7 @@ def _toggle_limits(d: CloudDesign, m: Modeler) -> CloudDesign:
 
 def _visibility(field: str, delta: float, lowest: float) -> Action:
     def act(d: CloudDesign, m: Modeler) -> CloudDesign:
-        value = max(lowest, getattr(d.atmosphere, field) + delta)
+        value: Any = max(lowest, getattr(d.atmosphere, field) + delta)
         return replace(d, atmosphere=replace(d.atmosphere, **{field: value}))
 
     return act

@@ -51,12 +51,13 @@ class Lighting:
         n = np.asarray(normal, dtype=np.float64)
         up = float(n[2])
         sun = max(float(np.dot(n, self.sun_direction())), 0.0)
-        return (
+        light: np.ndarray = (
             np.array(self.ambient)
             + np.array(self.sun) * sun
             + np.array(self.sky) * max(up, 0.0)
             + np.array(self.bounce) * max(-up, 0.0)
         )
+        return light
 
 
 # Shadows: the generated shaders of Panda3D 1.10 are Cg, which Mesa's core profile cannot run,

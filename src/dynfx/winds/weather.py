@@ -133,12 +133,12 @@ def _find(
 
 def _seconds(values: np.ndarray) -> FloatArray:
     v = np.asarray(values)
-    out: FloatArray
     if np.issubdtype(v.dtype, np.datetime64) or np.issubdtype(v.dtype, np.timedelta64):
-        out = (v - v[0]).astype("timedelta64[ms]").astype(np.float64) / 1000.0
+        secs = (v - v[0]).astype("timedelta64[ms]").astype(np.float64) / 1000.0
     else:
         f = v.astype(np.float64)
-        out = f - f[0]
+        secs = f - f[0]
+    out: FloatArray = np.asarray(secs, dtype=np.float64)
     return out
 
 

@@ -56,6 +56,7 @@ def fake_exercise(model: str, out: Path) -> Any:
 
     from dynfx.exercise.staged import StagedExercise
     from dynfx.terrain.missile import plan_flight
+    from dynfx.viewer.models import load_explodable
 
     flight = plan_flight(
         random.Random(3),
@@ -67,7 +68,7 @@ def fake_exercise(model: str, out: Path) -> Any:
         target=(5300.0, 5020.0, 0.0),
     )
     return (
-        StagedExercise(model, 1.0 / 30.0, out)
+        StagedExercise(model, load_explodable(model, on_warning=lambda w: None), 1.0 / 30.0, out)
         .hit(HIT_AT, (1, 60, 7), (5000.0, 5000.0, 1.2))
         .burst(BURST_AT, (1, 60, 8), (4985.0, 5040.0, 0.0))
         .fly(flight)

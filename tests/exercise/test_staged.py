@@ -15,6 +15,7 @@ from dynfx.dis.enums import ObjectType  # noqa: E402
 from dynfx.exercise.staged import TARGET_AT, StagedExercise  # noqa: E402
 from dynfx.exercise.targets import write_target_model  # noqa: E402
 from dynfx.terrain.missile import plan_flight  # noqa: E402
+from dynfx.viewer.models import load_explodable  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,7 @@ def run(stage: StagedExercise, until: float) -> None:
 def test_cues_play_once_at_their_times(model: str, tmp_path: Path) -> None:
     burst = (4985.0, 5040.0, 0.0)
     stage = (
-        StagedExercise(model, 0.05, tmp_path)
+        StagedExercise(model, load_explodable(model), 0.05, tmp_path)
         .hit(0.5, (1, 60, 7), (5000.0, 5000.0, 1.2))
         .burst(1.0, (1, 60, 8), burst, crater_radius=3.0, crater_depth=1.0)
     )
@@ -62,7 +63,7 @@ def test_a_missile_flies_then_is_gone(model: str, tmp_path: Path) -> None:
         speed=150.0,
         target=(5300.0, 5020.0, 0.0),
     )
-    stage = StagedExercise(model, 0.1, tmp_path).fly(flight)
+    stage = StagedExercise(model, load_explodable(model), 0.1, tmp_path).fly(flight)
     entities = stage.host.engine.entities.entities
     run(stage, 0.1)
     assert not entities

@@ -74,9 +74,10 @@ def test_a_late_player_gets_the_terrain_managers_ground_after_a_deletion(
     player = procs.dynfx(
         "p", "player", "--site", "1", "--host", "9", "--terrain-manager", "1:1",
         "--bind", fmt(p_a), "--peer", fmt(tm_a), "--headless", "--reconcile-interval", "0.5",
+        "--duration", "4",
     )  # fmt: skip
-    time.sleep(4.0)
-    assert procs.stop(player) == 0
+    # 4 s from its start, however long a loaded machine takes to import and load the DEM
+    assert player.wait(90) == 0
     assert procs.stop(tm_p) == 0
     tm_doc, p_doc = summary_of(tmp_path / "tm.out"), summary_of(tmp_path / "p.out")
     assert tm_doc["heightfield_digest"] == expected, "the manager rebuilt another ground"

@@ -33,6 +33,12 @@ BLOWUP_SHOTS = {"before": 0.2, "during": SHOT_AT + 0.3, "after": SHOT_AT + 4.0}
 FRAME_RATE = 20.0
 
 
+def explodable(model: str) -> Any:
+    from dynfx.viewer.models import load_explodable
+
+    return load_explodable(model, on_warning=lambda w: None)
+
+
 def blowup(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
     from dynfx.viewer.blowup import BlowupTool
     from dynfx.viewer.models import load_explodable
@@ -91,7 +97,7 @@ def missile(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
         target=(5250.0, 5100.0, 0.0),
     )
     stage = (
-        StagedExercise(model, 1.0 / FRAME_RATE, out)
+        StagedExercise(model, explodable(model), 1.0 / FRAME_RATE, out)
         .fly(flight)
         .burst(0.6, (1, 61, 3), (5060.0, 5150.0, 0.0))
     )
@@ -209,7 +215,7 @@ def exercise(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
 
     shots = {"exercise-fire": 1.1, "exercise-dust": 2.6, "exercise-smoke": 8.0}
     stage = (
-        StagedExercise(model, 1.0 / FRAME_RATE, out)
+        StagedExercise(model, explodable(model), 1.0 / FRAME_RATE, out)
         .hit(0.5, (1, 60, 7), (5000.0, 5000.0, 1.2))
         .burst(1.0, (1, 61, 3), (5010.0, 4970.0, 0.0))  # beyond the target, to the left
     )
@@ -264,7 +270,7 @@ def crater(out: Path, size: tuple[int, int], model: str) -> dict[str, Any]:
     from dynfx.winds.scenario import make_scenario
 
     at = (4900.0, 4900.0, 0.0)  # away from the target
-    stage = StagedExercise(model, 1.0 / FRAME_RATE, out).burst(
+    stage = StagedExercise(model, explodable(model), 1.0 / FRAME_RATE, out).burst(
         0.2, (1, 61, 4), at, crater_radius=6.0, crater_depth=2.0
     )
     frames = round(7.2 * FRAME_RATE)

@@ -4,13 +4,14 @@ clock, with no sockets. The battlefield view draws it as it draws a running exer
 detonation and its crater, or a missile's flight, in front of the eye at a chosen moment, and
 get the same frames every run.
 
-    stage = StagedExercise(model, tick_s=1 / 30)
+    stage = StagedExercise(model, load_explodable(model), tick_s=1 / 30)
     stage.hit(0.5, (1, 60, 7), (5000.0, 5000.0, 1.2))           # the target hit at 0.5 s
     stage.burst(1.0, (1, 60, 8), (4985.0, 5040.0, 0.0))         # a ground detonation, a crater
     stage.fly(plan_flight(random.Random(3), ...), launcher=60)  # a missile on its planned path
     tool = BattlefieldTool(stage, design, scenario, out / "shots", stratus_climb_at=None)
 
-Points are in the exercise's local frame (metres east, north, up); the Detonations carry them in
+``model`` is the target's model file (what the view draws), ``form`` its explodable form (what
+explodes; :func:`dynfx.viewer.models.load_explodable` makes it). Points are in the exercise's local frame (metres east, north, up); the Detonations carry them in
 geocentric coordinates, as on the wire.
 """
 
@@ -25,6 +26,7 @@ from dynfx.dis.enums import DetonationResult, ObjectType
 from dynfx.exercise.blasts import TargetExplosions
 from dynfx.exercise.plan import ExercisePlan
 from dynfx.exercise.targets import Target
+from dynfx.explosions.form import ExplodableForm
 from dynfx.terrain.matrix import Record
 from dynfx.terrain.missile import Flight, missile_state_pdu
 from dynfx.terrain.player import Player, PlayerConfig
@@ -52,17 +54,19 @@ class StagedHost:
     flat world of ``dynfx exercise --terrain flat``, whose ground the craters deform)."""
 
     def __init__(
-        self, model: str, out_dir: Path, heading_deg: float = 30.0, world: World | None = None
+        self,
+        model: str,
+        form: ExplodableForm,
+        out_dir: Path,
+        heading_deg: float = 30.0,
+        world: World | None = None,
     ) -> None:
-        from dynfx.viewer.models import load_explodable
-
         self.world = World.flat() if world is None else world
         self.now = 0.0
         self.target = Target(TARGET_ENTITY, TARGET_AT, heading_deg, model)
         self.plan = ExercisePlan(
             players=1, duration_s=60.0, targets=(self.target,), out_dir=str(out_dir)
         )
-        form = load_explodable(model, on_warning=lambda w: None)
         cfg = PlayerConfig(site=SITE, host=HOST, terrain_manager=MANAGER)
         self.engine = Player(
             cfg, wall=lambda: 1.7e9 + self.now, frame=self.world.frame, ground=self.world.ground
@@ -93,6 +97,7 @@ class StagedExercise:
     """The script and its clock; ``tick()`` advances ``tick_s`` and plays what is due."""
 
     model: str
+    form: ExplodableForm
     tick_s: float = 1.0 / 30.0
     out_dir: Path = field(default_factory=lambda: Path("."))
     world: World | None = None
@@ -100,7 +105,7 @@ class StagedExercise:
     flights: list[Flight] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        self.host = StagedHost(self.model, self.out_dir, world=self.world)
+        self.host = StagedHost(self.model, self.form, self.out_dir, world=self.world)
         self._craters = 0
         self._ticks = 0
 

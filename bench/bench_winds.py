@@ -3,12 +3,16 @@
 Prints one JSON document. Two parts:
 
 1. ``step``: for 100 to 100,000 clouds of 10 puffs (1,000 to 1,000,000 puffs) and the thesis's
-   200 x 5: the population step (:func:`dynfx.winds.population.step`, thesis cells with convergence),
-   packing every puff into an instance buffer ordered back to front by cloud
-   (:func:`dynfx.winds.population.pack_puffs`), and the upload (a copy into Panda3D's buffer-texture
-   RAM image, as :class:`dynfx.viewer.puffs.PuffField` does, or into a numpy array without Panda3D).
-   The baseline, measured in the same run, is ``numpy.copyto`` of the same bytes: the physical limit
-   of touching that much memory once. Target: 1e6 puffs stepped, ordered and uploaded in <= 16 ms.
+   200 x 5, consecutive frames of what :class:`dynfx.viewer.puffs.PuffField` does per frame, each
+   phase timed on its own: ``step``, the population step (:func:`dynfx.winds.population.step`,
+   thesis cells with convergence, into a spare state); ``order``, the clouds far to near from the
+   eye, repaired from the last frame's order (:class:`dynfx.winds.instances.CloudOrder`; a full
+   sort is timed beside it); ``upload``, handing the instance buffer over (Panda3D's buffer-texture
+   RAM image opened for writing, which marks it for the draw's upload; a numpy array without
+   Panda3D); ``pack``, every puff's row written straight into that buffer as its cloud's position
+   plus its offset (:meth:`dynfx.winds.instances.PuffInstances.write`). The baseline, measured in
+   the same run, is ``numpy.copyto`` of the same bytes: the cost of touching that much memory
+   once. Target: 1e6 puffs stepped, ordered, packed and uploaded in <= 16 ms.
 2. ``scenes``: frames/s of `dynfx winds --offscreen` in the thesis's three scenes (1000, 2500 and
    2000 puffs), with at most a few cells in view (``f2``) and from the air (``b``), beside the thesis's
    numbers (SGI Reality Engine, 1994). Offscreen here means Mesa llvmpipe, i.e. software rendering.
@@ -32,7 +36,9 @@ from typing import Any
 
 import numpy as np
 
-from dynfx.winds.population import MotionParams, initial_state, pack_puffs, step
+from common import machine
+from dynfx.winds.instances import CloudOrder, PuffInstances, far_to_near
+from dynfx.winds.population import MotionParams, copy_state, initial_state, step
 
 THESIS = {
     "1000 puffs (200 default clouds)": {"cells_in_view": 6.7, "aerial": 4.0},
@@ -54,62 +60,78 @@ def best_ms(fn: Callable[[], Any], repeats: int) -> float:
     return best * 1000.0
 
 
-def upload_target(n: int) -> tuple[str, Callable[[np.ndarray], None]]:
+def instance_buffer(n: int) -> tuple[str, Callable[[], np.ndarray]]:
     """Where packed puffs go: Panda3D's buffer texture RAM image when available."""
     try:
         from panda3d.core import GeomEnums, Texture
     except ImportError:
-        dst = np.empty((n, 4), np.float32)
-        return "numpy array", lambda a: np.copyto(dst, a)
+        rows = np.empty((n, 4), np.float32)
+        return "numpy array", lambda: rows
     tex = Texture("bench")
     tex.setupBufferTexture(n, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic)
 
-    def upload(a: np.ndarray) -> None:
+    def open_for_writing() -> np.ndarray:  # as PuffField does each frame
         ram = np.frombuffer(memoryview(tex.modifyRamImage()), dtype=np.float32)
-        np.copyto(ram[: a.size], a.reshape(-1))
+        return ram[: 4 * n].reshape(n, 4)
 
-    return "Panda3D buffer texture RAM image", upload
+    return "Panda3D buffer texture RAM image", open_for_writing
 
 
-def bench_step(clouds: int, puffs: int, repeats: int) -> dict[str, Any]:
+PHASES = ("step", "order", "upload", "pack")
+
+
+def bench_step(clouds: int, puffs: int, frames: int) -> dict[str, Any]:
+    """``frames`` consecutive frames of ``clouds`` clouds of ``puffs`` puffs seen from the air."""
     params = MotionParams(seed=1)
     state = initial_state(params, clouds)
+    spare = copy_state(state)
     offsets = np.random.default_rng(0).normal(0.0, 60.0, (puffs, 3))
-    sizes = np.full(puffs, 30.0)
-    eye = np.array([5000.0, -3500.0, 12500.0])
+    layout = PuffInstances.copies(offsets, np.full(puffs, 30.0), clouds)
+    eye = np.array([5000.0, -3500.0, 12500.0])  # the aerial view: every cloud in sight
     n = clouds * puffs
-    buf = np.empty((n, 4), np.float32)
-    where, upload = upload_target(n)
+    where, open_rows = instance_buffer(n)
+    order = CloudOrder()
+    dt = 1 / 30
+    times: dict[str, list[float]] = {k: [] for k in PHASES}
+    resorted = 0
+    for frame in range(5 + frames):  # 5 to warm up (and to move clouds off their start)
+        t0 = time.perf_counter()
+        state, spare = step(params, state, dt, out=spare), state
+        t1 = time.perf_counter()
+        o = order.update(state.position, eye)
+        t2 = time.perf_counter()
+        rows = open_rows()
+        t3 = time.perf_counter()
+        layout.write(state.position, o, rows)
+        t4 = time.perf_counter()
+        if frame >= 5:
+            for k, a, b in zip(PHASES, (t0, t1, t2, t3), (t1, t2, t3, t4), strict=True):
+                times[k].append((b - a) * 1000.0)
+            resorted += order.changed
+    total = np.sum([times[k] for k in PHASES], axis=0)
+    full_sort_ms = best_ms(lambda: far_to_near(state.position, eye), max(3, frames // 3))
     src = np.random.default_rng(1).random((n, 4), dtype=np.float32)
     dst = np.empty_like(src)
-    s = state
-    for _ in range(5):  # let clouds move off their exact start
-        s = step(params, s, 1 / 30)
-    step_ms = best_ms(lambda: step(params, s, 1 / 30), repeats)
-    pack_ms = best_ms(lambda: pack_puffs(s.position, offsets, sizes, eye, out=buf), repeats)
-    upload_ms = best_ms(lambda: upload(buf), repeats)
-
-    def frame() -> None:
-        s2 = step(params, s, 1 / 30)
-        pack_puffs(s2.position, offsets, sizes, eye, out=buf)
-        upload(buf)
-
-    total_ms = best_ms(frame, repeats)
-    copy_ms = best_ms(lambda: np.copyto(dst, src), repeats)
-    return {
+    copy_ms = best_ms(lambda: np.copyto(dst, src), frames)
+    out: dict[str, Any] = {
         "clouds": clouds,
         "puffs_per_cloud": puffs,
         "puffs": n,
-        "bytes": int(buf.nbytes),
-        "step_ms": round(step_ms, 3),
-        "pack_ordered_ms": round(pack_ms, 3),
-        "upload_ms": round(upload_ms, 3),
+        "bytes": n * 16,
+        "frames": frames,
+        "frames_resorted": resorted,
         "upload_to": where,
-        "total_ms": round(total_ms, 3),
-        "baseline_numpy_copy_ms": round(copy_ms, 3),
-        "total_vs_copy": round(total_ms / copy_ms, 2) if copy_ms > 0 else None,
-        "meets_16ms": total_ms <= 16.0,
     }
+    for k in PHASES:
+        out[f"{k}_ms"] = round(float(np.min(times[k])), 3)
+        out[f"{k}_median_ms"] = round(float(np.median(times[k])), 3)
+    out["order_full_sort_ms"] = round(full_sort_ms, 3)
+    out["total_ms"] = round(float(total.min()), 3)
+    out["total_median_ms"] = round(float(np.median(total)), 3)
+    out["baseline_numpy_copy_ms"] = round(copy_ms, 3)
+    out["total_vs_copy"] = round(float(total.min()) / copy_ms, 2) if copy_ms > 0 else None
+    out["meets_16ms"] = bool(total.min() <= 16.0)
+    return out
 
 
 def bench_scene(cloud: dict[str, Any], keys: str, frames: int, size: str) -> dict[str, Any]:
@@ -213,12 +235,12 @@ def main() -> int:
         "--plot", type=Path, metavar="PNG", help="also plot the thesis's behaviours from traces"
     )
     args = ap.parse_args()
-    repeats = 15 if args.full else 5
+    frames = 15 if args.full else 5
     sizes = [(200, 5), (100, 10), (1000, 10), (10_000, 10), (100_000, 10)]
     if args.full:
         sizes.append((1000, 1000))
-    out: dict[str, Any] = {"benchmark": "winds", "full": args.full, "cpu_count": os.cpu_count()}
-    out["step"] = [bench_step(c, p, repeats) for c, p in sizes]
+    out: dict[str, Any] = {"benchmark": "winds", "full": args.full, "machine": machine()}
+    out["step"] = [bench_step(c, p, frames) for c, p in sizes]
     if not args.no_scenes:
         frames = 120 if args.full else 40
         size = "960x540"

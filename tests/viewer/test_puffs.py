@@ -53,6 +53,22 @@ SCRIPT = textwrap.dedent(
         out[form]["inside"] = {"count": f.count, "given": f.given, "order": f.order.tolist()}
         f.remove()
 
+    # whole clouds: three copies of a two-puff cloud, ordered by cloud, rows written in place
+    from dynfx.winds.instances import PuffInstances
+    def shades_held(f):
+        return np.frombuffer(bytes(f._shade_buffer.getRamImage()), np.float32).reshape(-1, 4)[: f.count, 3].tolist()
+    f = PuffField(base.render, 2, form="sprite")
+    two = PuffInstances.copies(np.array([[-3.0, 0, 0], [3.0, 0, 0]]), [5.0, 5.0], 3, shades=[1.0, 0.5])
+    f.update_clouds(np.array([[0, 50, 0], [0, 150, 0], [0, 100, 0]], float), two, white, Light(), eye=(0, 0, 0))
+    out["clouds"] = {"order": f.clouds_order.order.tolist(), "data": f.instances().tolist(),
+                     "count": f.count, "given": f.given, "shades": shades_held(f), "px": shot()}
+    f.update_clouds(np.array([[0, 50, 0], [0, 150, 0], [3, 1, 0]], float), two, eye=(0, 0, 0))
+    out["clouds_inside"] = {"order": f.clouds_order.order.tolist(), "data": f.instances().tolist(),
+                            "count": f.count, "given": f.given, "shades": shades_held(f)}
+    f.update_clouds(np.array([[0, 50, 0], [0, 150, 0], [0, 100, 0]], float), two, eye=(0, 0, 0))
+    out["clouds_again"] = {"count": f.count, "shades": shades_held(f)}
+    f.remove()
+
     f = PuffField(base.render, 4, form="sprite")
     f.update(np.array([[-12, 60, 0], [12, 60, 0]], np.float32), [8, 8], white, Light(), shades=[1.0, 0.3])
     out["shaded"] = shot()
@@ -153,3 +169,24 @@ def test_half_resolution_pass_draws_the_puff_and_keeps_occlusion(probe):
     assert min(centre) > 0.5 and corner == [0.0, 0.0, 1.0]  # the puff, composited over the sky
     hidden = probe["low_hidden"][0]
     assert hidden == pytest.approx([0.0, 1.0, 0.0], abs=0.02)  # the wall in front hides it
+
+
+def test_whole_clouds_go_far_to_near_with_their_puffs_in_design_order(probe):
+    c = probe["clouds"]
+    assert c["order"] == [1, 2, 0]  # clouds 150, 100 and 50 m away
+    assert [row[:2] for row in c["data"]] == [
+        [-3, 150], [3, 150], [-3, 100], [3, 100], [-3, 50], [3, 50]
+    ]  # fmt: skip
+    assert all(row[3] == 5 for row in c["data"]) and c["count"] == c["given"] == 6
+    assert c["shades"] == [1.0, 0.5] * 3  # the light rows of copies, written once
+    centre = c["px"][0]
+    assert min(centre) > 0.5  # drawn: white over the blue background
+
+
+def test_whole_clouds_drop_the_puff_the_eye_is_inside_and_get_it_back(probe):
+    c = probe["clouds_inside"]
+    assert c["order"] == [1, 0, 2]
+    # the nearest cloud's first puff is 1 m from the eye (radius 5): gone, its second stays
+    assert c["count"] == 5 and c["given"] == 6
+    assert c["data"][-1][:3] == [6, 1, 0] and c["shades"] == [1.0, 0.5, 1.0, 0.5, 0.5]
+    assert probe["clouds_again"] == {"count": 6, "shades": [1.0, 0.5] * 3}

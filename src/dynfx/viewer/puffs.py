@@ -40,6 +40,7 @@ from dynfx.clouds.puff import (
     sprite_puff,
     sun_direction,
 )
+from dynfx.winds.instances import CloudOrder, PuffInstances, close_up, outside_puffs
 
 ASSETS = Path(__file__).resolve().parent / "assets"
 # A natural cloud's puff (one given a normal) takes the texture's alpha through a smoothstep
@@ -228,6 +229,13 @@ def make_geom(geometry: PuffGeometry, name: str = "puff") -> Any:
     return node
 
 
+def _instance_rows(texture: Any, n: int) -> npt.NDArray[np.float32]:
+    """The first ``n`` texels of a float RGBA buffer texture's memory, as ``(n, 4)`` float32 to
+    write in place (marks the texture for upload)."""
+    ram = np.frombuffer(memoryview(texture.modifyRamImage()), dtype=np.float32)
+    return ram[: 4 * n].reshape(n, 4)
+
+
 def _rgb(v: tuple[float, float, float]) -> Any:
     from panda3d.core import LVecBase3f
 
@@ -286,6 +294,7 @@ class PuffField:
         self.count = 0
         self.given = 0
         self.order: npt.NDArray[np.intp] = np.zeros(0, dtype=np.intp)
+        self.clouds_order = CloudOrder()  # the clouds' order, kept between update_clouds calls
         top = self.nodepath.getTop()
         default_fog_inputs(top)
         self.set_material(Material(), Light())
@@ -301,6 +310,7 @@ class PuffField:
         shade.setupBufferTexture(capacity, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic)
         self._buffer = tex
         self._shade_buffer = shade
+        self._light_for: PuffInstances | None = None  # whose order-free light rows shade holds
         self._capacity = capacity
         self.nodepath.setShaderInput("puff_data", tex)
         self.nodepath.setShaderInput("puff_shade", shade)
@@ -396,8 +406,72 @@ class PuffField:
             shade = np.ascontiguousarray(sh[self.order])
             ram = memoryview(self._shade_buffer.modifyRamImage()).cast("B")
             ram[: shade.nbytes] = shade.tobytes()
+            self._light_for = None
         self.count = n
         self.nodepath.setInstanceCount(n)
+
+    def update_clouds(
+        self,
+        position: npt.ArrayLike,
+        puffs: PuffInstances,
+        material: Material | None = None,
+        light: Light | None = None,
+        eye: npt.ArrayLike | None = None,
+    ) -> None:
+        """Draw whole clouds this frame: their middle puffs at ``position (m, 3)``, made of
+        ``puffs`` (:class:`dynfx.winds.instances.PuffInstances`), far clouds first.
+
+        What a cloud population costs per frame: the clouds are ordered from the last frame's
+        order (:attr:`clouds_order`, exactly a full sort's), each puff's row goes straight into
+        the instance buffer as its cloud's position plus its offset, and the light rows
+        (normals, shades) are written only when the order moves them (never, for copies of one
+        cloud). A cloud's puffs keep their design order. Puffs the eye is inside are dropped,
+        as :meth:`update` drops them; ``order`` is :meth:`update`'s alone.
+        """
+        pos = np.asarray(position, dtype=np.float64).reshape(-1, 3)
+        n = puffs.total
+        if n > self._capacity:
+            self._grow(max(n, 2 * self._capacity))
+        if material is not None or light is not None:
+            self.set_material(material or Material(), light or Light())
+        e = self.eye_position() if eye is None else np.asarray(eye, dtype=np.float64)
+        order = self.clouds_order.update(pos, e)
+        self.order = np.zeros(0, dtype=np.intp)
+        rows = _instance_rows(self._buffer, n)
+        puffs.write(pos, order, rows)
+        light_rows = None
+        if puffs.light_follows_order or self._light_for is not puffs:
+            light_rows = _instance_rows(self._shade_buffer, n)
+            puffs.write_light(order, light_rows)
+            self._light_for = None if puffs.light_follows_order else puffs
+        self.given = n
+        self.count = n - self._drop_puffs_the_eye_is_inside(puffs, order, rows, light_rows, e)
+        self.nodepath.setInstanceCount(self.count)
+
+    def _drop_puffs_the_eye_is_inside(
+        self,
+        puffs: PuffInstances,
+        order: npt.NDArray[np.intp],
+        rows: npt.NDArray[np.float32],
+        light_rows: npt.NDArray[np.float32] | None,
+        eye: npt.NDArray[np.float64],
+    ) -> int:
+        """Close up the rows of the nearest clouds (the last ones) over the puffs the eye is
+        inside; returns how many went."""
+        reach = puffs.reach + NEAR_CUT * puffs.largest  # no puff of a cloud farther is near
+        near = int(np.searchsorted(self.clouds_order.key, -(reach * reach), side="right"))
+        if near >= puffs.clouds:
+            return 0
+        start = puffs.first_row(order, near)
+        keep = outside_puffs(rows[start : puffs.total], eye, NEAR_CUT)
+        if keep.all():
+            return 0
+        if light_rows is None:
+            light_rows = _instance_rows(self._shade_buffer, puffs.total)
+        close_up(rows, start, keep)
+        close_up(light_rows, start, keep)
+        self._light_for = None  # its rows moved: written whole next frame
+        return int(keep.shape[0] - np.count_nonzero(keep))
 
     def instances(self) -> npt.NDArray[np.float32]:
         """What the instance buffer holds now: (count, 4) centre and radius, far puffs first."""

@@ -12,8 +12,10 @@ Given a world whose ground is not flat (``world=``), the ground is that world's 
 the wind arrows stand on it and the eye stays above it.
 
 Data flows one way: the population state (:mod:`dynfx.winds.population`) is stepped in
-:meth:`WindsTool.simulate` and only read in :meth:`WindsTool.sync`, which copies it to the puff
-instance buffer, the trail lines and the HUD.
+:meth:`WindsTool.simulate` (into a spare state: two swap) and only read in
+:meth:`WindsTool.sync`, which writes the clouds' puffs to the instance buffer
+(:meth:`dynfx.viewer.puffs.PuffField.update_clouds`: clouds ordered incrementally, rows written in
+place), the trail lines and the HUD.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from dynfx.viewer.eye import EyeState, MouseEye
 from dynfx.viewer.scene import flat_background
 from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.winds.cells import CellField
-from dynfx.winds.population import CloudState, step
+from dynfx.winds.instances import PuffInstances
+from dynfx.winds.population import CloudState, copy_state, step
 
 if TYPE_CHECKING:  # pragma: no cover
     from dynfx.clouds.cloudfile import CloudDesign
@@ -245,7 +248,9 @@ class WindsTool(Tool):
         )
         self.params = scenario.params
         self.layout = scenario.layout
-        self.state: CloudState = scenario.state
+        # two states of our own, swapped each step (step(..., out=)): a frame allocates no state
+        self.state: CloudState = copy_state(scenario.state)
+        self._spare = copy_state(scenario.state)
         self.eye = MouseEye(START.eye)
         self.view = START.name
         self.aerial = False
@@ -262,7 +267,7 @@ class WindsTool(Tool):
         self.cloud_puffs = scenario.puffs  # every puff: its cloud, offset, size, shade, normal
         self.sizes = self.cloud_puffs.sizes
         self.puff_count = self.cloud_puffs.total_puffs
-        self._centers = np.empty((self.puff_count, 3), np.float32)
+        self.instances = PuffInstances.of(self.cloud_puffs)  # laid out once, written per frame
 
     # ----- set-up ---------------------------------------------------------------------------
     def setup(self, app: ViewerApp) -> None:
@@ -410,7 +415,7 @@ class WindsTool(Tool):
 
     # ----- simulation -----------------------------------------------------------------------
     def simulate(self, t: float, dt: float) -> None:
-        self.state = step(self.params, self.state, dt)
+        self.state, self._spare = step(self.params, self.state, dt, out=self._spare), self.state
         self._restarted |= self.state.respawned
         if self.state.time >= self._next_trail:
             self.trails.add(self.state.position, self._restarted)
@@ -437,9 +442,7 @@ class WindsTool(Tool):
             if fog is not None:
                 app.render.setFog(fog)
             self._apply_atmosphere(app, self.design.atmosphere, self.eye.state.pos[2])
-        p = self.cloud_puffs
-        p.centres(self.state.position, out=self._centers)
-        self.puffs.update(self._centers, self.sizes, shades=p.shades, normals=p.normals)
+        self.puffs.update_clouds(self.state.position, self.instances)
         for np_, on in (
             (self.boundaries.nodepath, self.show_boundaries),
             (self.labels, self.show_boundaries),

@@ -7,6 +7,9 @@
 - :mod:`dynfx.winds.weather`: NetCDF/GRIB files through xarray (imported only when used).
 - :mod:`dynfx.winds.convergence`: vertical motion from horizontal convergence.
 - :mod:`dynfx.winds.population`: cloud population state and the pure ``step(params, state, dt)``.
+- :mod:`dynfx.winds.instances`: the clouds ordered far to near frame after frame, and their puffs
+  written into an instance buffer.
+- :mod:`dynfx.winds.scratch`: work arrays kept between frames (the step's temporaries).
 - :mod:`dynfx.winds.trace`: headless runs and the trace CSV.
 """
 

@@ -15,6 +15,7 @@ import numpy.typing as npt
 
 from dynfx.winds.convergence import Convergence
 from dynfx.winds.field import FloatArray, IntArray, World
+from dynfx.winds.scratch import work_array
 
 THESIS_SPEED = (5.0, 25.0, 5.0, 5.0, 20.0, 10.0, 10.0, 10.0, 10.0, 35.0)
 """Wind speed of cells 0-9 in m/s (thesis Figure 11)."""
@@ -107,35 +108,92 @@ class CellField:
         out: FloatArray = self._uv[self._nearest_cell(xyz)]
         return out
 
+    def _index_into(
+        self, coord: FloatArray, shift: float, origin: float, inv: float, top: float, out: IntArray
+    ) -> None:
+        """``out (n,)``: the column (or row) of ``coord + shift``, with the arithmetic of
+        :meth:`_column` / :meth:`_row` on shifted probes, step by step in one work array."""
+        f = work_array("cells.index", coord.shape, np.float64)
+        if shift:
+            np.add(coord, shift, out=f)
+            f -= origin
+        else:
+            np.subtract(coord, origin, out=f)
+        f *= inv
+        np.clip(f, 0.0, top, out=f)
+        np.copyto(out, f, casting="unsafe")  # truncation: the floor, the values being >= 0
+
+    def _columns_into(self, x: FloatArray, shift: float, out: IntArray) -> None:
+        w = self.world
+        self._index_into(x, shift, w.x_min, 1.0 / self.cell_width, self.columns - 1e-9, out)
+
+    def _rows_into(self, y: FloatArray, shift: float, out: IntArray) -> None:
+        w = self.world
+        self._index_into(y, shift, w.y_min, 1.0 / self.cell_depth, self.rows - 1e-9, out)
+
     def wind_at(self, xyz: FloatArray, t: float) -> FloatArray:
         # The same as horizontal_at + convergence.vertical_motion (tests hold them equal), with
         # the probes' cells found per axis: a point's X neighbours share its row, its Y neighbours
-        # its column, so six 1-D lookups replace four full ones (the step's hot path).
+        # its column, so six 1-D lookups replace four full ones (the step's hot path). The
+        # temporaries are work arrays (dynfx.winds.scratch): a step allocates only its result.
+        n = xyz.shape[0]
         x, y = xyz[:, 0], xyz[:, 1]
         h = 0.5 * self.convergence.length
         c = self.columns
-        col, row = self._column(x), self._row(y) * c
-        u, v = self._uv[:, 0], self._uv[:, 1]
-        out = np.empty((xyz.shape[0], 3), dtype=np.float64)
-        here = col + row
-        out[:, 0] = u[here]
-        out[:, 1] = v[here]
-        east = self._column(x + h) + row
-        west = self._column(x - h) + row
-        north = col + self._row(y + h) * c
-        south = col + self._row(y - h) * c
-        div = (u[east] - u[west] + v[north] - v[south]) * (1.0 / self.convergence.length)
-        out[:, 2] = -div * np.clip(xyz[:, 2], 0.0, self.convergence.depth)
+        u = np.ascontiguousarray(self._uv[:, 0])
+        v = np.ascontiguousarray(self._uv[:, 1])
+        col = work_array("cells.col", (n,), np.int32)
+        row = work_array("cells.row", (n,), np.int32)  # row * columns
+        probe = work_array("cells.probe", (n,), np.int32)
+        div = work_array("cells.div", (n,), np.float64)
+        part = work_array("cells.part", (n,), np.float64)
+        out = np.empty((n, 3), dtype=np.float64)
+        self._columns_into(x, 0.0, col)
+        self._rows_into(y, 0.0, row)
+        row *= c
+        np.add(col, row, out=probe)
+        np.take(u, probe, out=part, mode="clip")
+        out[:, 0] = part
+        np.take(v, probe, out=part, mode="clip")
+        out[:, 1] = part
+        self._columns_into(x, h, probe)  # east
+        probe += row
+        np.take(u, probe, out=div, mode="clip")
+        self._columns_into(x, -h, probe)  # west
+        probe += row
+        np.take(u, probe, out=part, mode="clip")
+        div -= part
+        self._rows_into(y, h, probe)  # north
+        probe *= c
+        probe += col
+        np.take(v, probe, out=part, mode="clip")
+        div += part
+        self._rows_into(y, -h, probe)  # south
+        probe *= c
+        probe += col
+        np.take(v, probe, out=part, mode="clip")
+        div -= part
+        div *= 1.0 / self.convergence.length
+        np.clip(xyz[:, 2], 0.0, self.convergence.depth, out=part)
+        div *= part
+        np.negative(div, out=out[:, 2])
         return out
 
     def cell_at(self, xyz: FloatArray) -> IntArray:
-        cell = self._nearest_cell(xyz)
+        n = xyz.shape[0]
+        x, y = xyz[:, 0], xyz[:, 1]
         w = self.world
-        inside = (
-            (xyz[:, 0] >= w.x_min)
-            & (xyz[:, 0] <= w.x_max)
-            & (xyz[:, 1] >= w.y_min)
-            & (xyz[:, 1] <= w.y_max)
-        )
-        out: IntArray = np.where(inside, cell, -1).astype(np.int32)
+        out = np.empty(n, dtype=np.int32)
+        col = work_array("cells.col", (n,), np.int32)
+        self._columns_into(x, 0.0, col)
+        self._rows_into(y, 0.0, out)
+        out *= self.columns
+        out += col
+        inside = work_array("cells.inside", (n,), np.bool_)
+        test = work_array("cells.test", (n,), np.bool_)
+        np.greater_equal(x, w.x_min, out=inside)
+        inside &= np.less_equal(x, w.x_max, out=test)
+        inside &= np.greater_equal(y, w.y_min, out=test)
+        inside &= np.less_equal(y, w.y_max, out=test)
+        np.copyto(out, -1, where=np.logical_not(inside, out=test))
         return out

@@ -23,12 +23,14 @@ with the local wind's velocity. Randomness comes from a generator keyed by ``(se
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from dynfx.winds.cells import CellField
 from dynfx.winds.field import BoolArray, FloatArray, IntArray, WindField, World
+from dynfx.winds.instances import PuffInstances, far_to_near
+from dynfx.winds.scratch import work_array
 
 DEFAULT_CLOUDS = 200
 """Clouds in the world when the file's cloud has more than :data:`PUFF_LIMIT` puffs (thesis IV.D)."""
@@ -125,29 +127,85 @@ def state_at(params: MotionParams, position: FloatArray, time: float = 0.0) -> C
     )
 
 
-def step(params: MotionParams, state: CloudState, dt: float) -> CloudState:
-    """The population ``dt`` seconds later. Pure: ``state`` is not modified."""
+def step(
+    params: MotionParams, state: CloudState, dt: float, out: CloudState | None = None
+) -> CloudState:
+    """The population ``dt`` seconds later. Pure: ``state`` is not modified.
+
+    ``out``, a spare state of the same size (not ``state``, nor one sharing its arrays), takes the
+    result in its arrays, so that a frame loop that swaps two states allocates nothing
+    (``state, spare = step(params, state, dt, out=spare), state``); ``out`` is not to be read
+    afterwards. Without it, the result has new arrays.
+    """
     if dt <= 0.0:
         raise ValueError(f"dt must be positive, got {dt}")
-    target = params.field.wind_at(state.position, state.time)
-    a = np.exp(-dt / params.lag)
-    excess = state.velocity - target
-    position = state.position + target * dt + excess * (params.lag * (1.0 - a))
-    velocity = target + excess * a
+    m = state.count
+    if out is None:
+        position = np.empty_like(state.position)
+        velocity = np.empty_like(state.velocity)
+        cell_into: IntArray | None = None
+    else:
+        if out.count != m or _shares_memory(out, state):
+            raise ValueError("out must be a spare state of the same size, apart from state")
+        position, velocity, cell_into = out.position, out.velocity, out.cell
+    _lag_into(params, state, dt, position, velocity)
     time = state.time + dt
-    out = params.world.outside(position)
-    n_out = int(np.count_nonzero(out))
+    respawned = params.world.outside(position)
+    n_out = int(np.count_nonzero(respawned))
     if n_out:
-        _respawn(params, position, velocity, out, time, state.step + 1)
-    return replace(
-        state,
+        _respawn(params, position, velocity, respawned, time, state.step + 1)
+    cell = params.field.cell_at(position)
+    if cell_into is not None:
+        np.copyto(cell_into, cell)
+        cell = cell_into
+    return CloudState(
         position=position,
         velocity=velocity,
-        cell=params.field.cell_at(position),
-        respawned=out,
+        cell=cell,
+        respawned=respawned,
         time=time,
         step=state.step + 1,
         respawns=state.respawns + n_out,
+    )
+
+
+def _lag_into(
+    params: MotionParams, state: CloudState, dt: float, position: FloatArray, velocity: FloatArray
+) -> None:
+    """The lag's exact solution over ``dt`` (see the module's doc) into ``position`` and
+    ``velocity``, in the order of operations of ``x + w dt + (v - w) lag (1 - a)`` and
+    ``w + (v - w) a``, with one work array besides the wind."""
+    target = params.field.wind_at(state.position, state.time)
+    a = np.exp(-dt / params.lag)
+    excess = np.subtract(state.velocity, target, out=velocity)
+    np.multiply(target, dt, out=position)
+    position += state.position
+    drift = work_array("population.drift", excess.shape, np.float64)
+    np.multiply(excess, params.lag * (1.0 - a), out=drift)
+    position += drift
+    excess *= a
+    excess += target  # now the velocity: w + (v - w) a
+
+
+def _shares_memory(a: CloudState, b: CloudState) -> bool:
+    return any(
+        np.may_share_memory(x, y)
+        for x in (a.position, a.velocity, a.cell)
+        for y in (b.position, b.velocity, b.cell)
+    )
+
+
+def copy_state(state: CloudState) -> CloudState:
+    """An independent copy of ``state`` (new arrays): a frame loop's second state for
+    ``step(..., out=)``, or its own first one, apart from the caller's."""
+    return CloudState(
+        position=state.position.copy(),
+        velocity=state.velocity.copy(),
+        cell=state.cell.copy(),
+        respawned=state.respawned.copy(),
+        time=state.time,
+        step=state.step,
+        respawns=state.respawns,
     )
 
 
@@ -293,10 +351,10 @@ def puff_positions(
 
 
 def blend_order(position: FloatArray, eye: FloatArray) -> IntArray:
-    """``(m,)`` clouds ordered far to near from ``eye (3,)``, for back-to-front alpha blending."""
-    d = position - np.asarray(eye, dtype=np.float64)
-    dist2 = np.einsum("ij,ij->i", d, d)
-    out: IntArray = np.argsort(dist2)[::-1].astype(np.int32)
+    """``(m,)`` clouds ordered far to near from ``eye (3,)``, for back-to-front alpha blending
+    (a full sort, ties by cloud index; :class:`dynfx.winds.instances.CloudOrder` keeps the same
+    order from frame to frame for less)."""
+    out: IntArray = far_to_near(position, eye).astype(np.int32)
     return out
 
 
@@ -313,18 +371,12 @@ def pack_puffs(
     Clouds are ordered back to front (:func:`blend_order`); a cloud's puffs keep the design's
     order, which blends correctly between clouds that do not interpenetrate and costs one sort of
     ``m`` keys instead of ``m * p``. ``out`` ``(m * p, 4)`` float32 is filled in place when given.
+    One call; a frame loop keeps a :class:`~dynfx.winds.instances.CloudOrder` and a
+    :class:`~dynfx.winds.instances.PuffInstances` instead (an incremental sort, nothing laid out
+    twice).
     """
-    m, p = position.shape[0], offsets.shape[0]
+    puffs = PuffInstances.copies(offsets, sizes, position.shape[0])
     if out is None:
-        out = np.empty((m * p, 4), dtype=np.float32)
-    order = blend_order(position, eye)
-    ordered = np.take(position, order, axis=0).astype(np.float32)
-    rows = out.reshape(m, p, 4)
-    block = np.empty((1, p, 4), dtype=np.float32)
-    block[0, :, :3] = offsets
-    block[0, :, 3] = sizes
-    # (m, 4p) + (1, 4p): wide rows are much faster than broadcasting small inner axes
-    base = np.zeros((m, 4), dtype=np.float32)
-    base[:, :3] = ordered
-    np.add(np.tile(base, (1, p)), block.reshape(1, -1), out=rows.reshape(m, p * 4))
+        out = np.empty((puffs.total, 4), dtype=np.float32)
+    puffs.write(position, far_to_near(position, eye), out)
     return out

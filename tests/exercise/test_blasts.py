@@ -106,3 +106,23 @@ def test_same_detonation_same_ground_same_fragments_on_two_hosts(form: Explodabl
     )
     el = level.observe(detonation(t), 0.0)
     assert el is not None and el.digest != ea.digest  # the tilt is part of it
+
+
+def test_the_digest_is_taken_on_the_way_with_the_same_bits(form: ExplodableForm) -> None:
+    # a Detonation costs no steps when it arrives (a view would stall a frame on 2 s of them):
+    # a host stepping its explosion frame by frame takes the digest as it passes CHECK_S, and
+    # it is the digest of stepping there at once; a host that draws nothing stops there
+    ground = hill()
+    t = stand_on(Target((1, 100, 1), (5000.0, 5000.0, 0.0), 30.0, "tank"), ground)
+    at_once = TargetExplosions((t,), {"tank": form}, frame=FRAME, ground=ground)
+    view = TargetExplosions((t,), {"tank": form}, frame=FRAME, ground=hill())
+    player = TargetExplosions((t,), {"tank": form}, frame=FRAME, ground=hill())
+    e0, ev, ep = (h.observe(detonation(t), 5.0) for h in (at_once, view, player))
+    assert e0 is not None and ev is not None and ep is not None
+    assert ev.state.step == 0 and ev.checked is None
+    for k in range(1, 100):  # 30 frames a second (not a whole number of steps a frame)
+        view.advance(5.0 + k / 30.0)
+        player.advance(5.0 + k / 30.0, past_check=False)
+    assert ev.checked is not None and ev.state.step > ev.check_step
+    assert ep.checked is not None and ep.state.step == ep.check_step
+    assert ev.digest == ep.digest == e0.digest  # e0: read first, stepped from the detonation

@@ -64,3 +64,26 @@ def test_the_stats_document() -> None:
         "summary": stats.summary(),
         "frames": stats.frames,
     }
+
+
+def test_spikes_count_the_long_frames_after_the_first_second() -> None:
+    from dynfx.viewer.frame_stats import spikes
+
+    ms = [900.0, 150.0] + [30.0] * 8 + [101.0, 100.0, 30.0, 250.0]
+    frames = [{"wall_s": 3.0 + i * 0.1, "frame_ms": v} for i, v in enumerate(ms)]
+    # the start's 900 and 150 ms are in the first second; 100 ms is not over 100
+    assert spikes(frames) == 2
+    assert spikes(frames, over_ms=200.0, after_s=0.0) == 2  # 900 and 250
+    assert spikes(frames, over_ms=200.0) == 1
+    assert spikes([]) == 0
+
+
+def test_the_processor_time_of_each_frame_is_summarised_where_it_was_measured() -> None:
+    stats = FrameStats()
+    for i in range(25):
+        stats.record(i, i / 30, 20.0, {"draw": 10.0}, {}, cpu_ms=float(i))
+    s = stats.summary()
+    assert s["worst_cpu_ms"] == 24.0 and s["mean_cpu_ms"] == sum(range(5, 25)) / 20
+    plain = FrameStats()
+    plain.record(0, 0.0, 20.0, {}, {})
+    assert "cpu_ms" not in plain.frames[0] and "mean_cpu_ms" not in plain.summary()

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -64,3 +67,21 @@ def test_a_failed_background_write_is_reported_by_join(tmp_path: Path) -> None:
         shots.join()
     with pytest.raises(UserError, match="could not write screenshot"):
         Screenshots().save(FakeWindow(), tmp_path / "taken.png")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a thread's own nice value")
+def test_a_background_encoding_yields_to_the_frames() -> None:
+    # on two cores the encoding took a core from the renderer: it runs at the lowest priority
+    from dynfx.viewer.screenshots import yield_to_the_frames
+
+    seen: list[int] = []
+
+    def aside() -> None:
+        yield_to_the_frames()
+        seen.append(os.getpriority(os.PRIO_PROCESS, threading.get_native_id()))
+
+    t = threading.Thread(target=aside)
+    t.start()
+    t.join()
+    assert seen == [19]
+    assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) < 19  # the caller's kept

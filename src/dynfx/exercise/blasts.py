@@ -6,7 +6,9 @@ of the plan's targets starts that target's explosion in the physical motion mode
 :mod:`dynfx.explosions.physical`, seeded from the detonation's event ID, at the impact point the PDU
 carries. Nothing else goes into it, so every host computes the same fragments; each host reports a
 digest of the fragments at a fixed time after the detonation (:data:`CHECK_S`) and the orchestrator
-compares them.
+compares them. The digest costs :data:`CHECK_S` of the motion model's steps, so it is not taken
+when the PDU arrives (a view would stall a frame on it): a host that advances its explosions takes
+it on the way, when the fragments reach :data:`CHECK_S`, and reading it earlier steps a copy there.
 
 With a ground (a height field) the fragments fly in the target's *level frame* -- its position,
 turned by its heading, z up -- and bounce and come to rest on the ground as it is at each step,
@@ -38,6 +40,7 @@ from dynfx.explosions.physical import (
     advance,
     advance_to,
     detonate,
+    step_index,
 )
 from dynfx.terrain.frame import Frame
 from dynfx.terrain.heightfield import HeightField
@@ -74,7 +77,40 @@ class Explosion:
     impact_model: tuple[float, float, float]
     started: float  # this host's clock when the Detonation PDU arrived
     state: FragmentState
-    digest: str
+    #: the fragments at the detonation, until the digest is taken
+    initial: FragmentState | None
+    params: PhysicalParams
+    checked: str | None = None  # the digest, once taken
+
+    @property
+    def check_step(self) -> int:
+        """The step (since the detonation) whose fragments the digest is of."""
+        return round(CHECK_S * self.params.step_hz)
+
+    @property
+    def digest(self) -> str:
+        """The fragments' digest :data:`CHECK_S` after the detonation; read before the fragments
+        get there, it steps a copy from the detonation's (same bits either way)."""
+        if self.checked is None:
+            assert self.initial is not None
+            self._take(advance(self.params, self.initial, self.check_step))
+        assert self.checked is not None
+        return self.checked
+
+    def _take(self, at_check: FragmentState) -> None:
+        self.checked = fragments_digest(at_check)
+        self.initial = None
+
+    def advance_to(self, age: float, *, past_check: bool = True) -> None:
+        """Move the fragments to ``age`` seconds after the detonation, taking the digest when
+        they pass :data:`CHECK_S`; ``past_check=False``: no further than that (a host that draws
+        no fragments needs only the digest)."""
+        due = step_index(age, self.params.step_hz) - self.state.start_step
+        if self.checked is None and self.state.step <= self.check_step <= due:
+            self.state = advance(self.params, self.state, self.check_step - self.state.step)
+            self._take(self.state)
+        if past_check or self.checked is None:
+            self.state = advance_to(self.params, self.state, age)
 
 
 def _to_model(target: Target, p: np.ndarray) -> np.ndarray:
@@ -132,14 +168,14 @@ class TargetExplosions:
         else:
             terrain = Terrain(self.ground, target.position, target.heading_deg)
             state0 = detonate(form, local, event, self.params, terrain=terrain, tilt_deg=tilt)
-        check = advance(self.params, state0, round(CHECK_S * self.params.step_hz))
         ex = Explosion(
             target=target,
             event=event,
             impact_model=(float(local[0]), float(local[1]), float(local[2])),
             started=now,
             state=state0,
-            digest=fragments_digest(check),
+            initial=state0,
+            params=self.params,
         )
         self.explosions[tid] = ex
         return ex
@@ -152,10 +188,12 @@ class TargetExplosions:
         loc = (float(p[0]), float(p[1]), float(p[2]))
         self.bursts[key] = GroundBurst(EventId(*key), loc, now)
 
-    def advance(self, now: float) -> None:
-        """Move every explosion to this host's time ``now`` (fixed internal steps)."""
+    def advance(self, now: float, *, past_check: bool = True) -> None:
+        """Move every explosion to this host's time ``now`` (fixed internal steps), taking each
+        digest on the way; ``past_check=False``: no explosion beyond its digest (a host that
+        draws no fragments)."""
         for ex in self.explosions.values():
-            ex.state = advance_to(self.params, ex.state, now - ex.started)
+            ex.advance_to(now - ex.started, past_check=past_check)
 
     def digests(self) -> dict[str, str]:
         return {"{}:{}:{}".format(*tid): ex.digest for tid, ex in sorted(self.explosions.items())}

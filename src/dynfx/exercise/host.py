@@ -206,7 +206,8 @@ class ExerciseHost:
                         ),
                     }
                 self.reconciled_at.append(now)
-        self.blasts.advance(now)
+        # only the view draws fragments: a player steps its explosions as far as their digests
+        self.blasts.advance(now, past_check=self.role == "view")
         if self.status_path is not None and now >= self._status_due:
             self._status_due = now + STATUS_PERIOD_S
             write_status(self.status_path, self.status())

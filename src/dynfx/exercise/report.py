@@ -80,7 +80,10 @@ def traffic_summary(
 
 
 def plot_frame_times(frames: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
-    """Frame time over the run, with the simulate/sync/draw split stacked."""
+    """Frame time over the run, with the network/simulate/sync/draw split stacked (network: the
+    view host's traffic, and the explosions it starts and steps), and the processor time each
+    frame took (every thread of the view's process) where the frames have it: a frame far
+    above its processor time waited for a core."""
     if not frames:
         return None
     plt = _pyplot()
@@ -88,11 +91,16 @@ def plot_frame_times(frames: Sequence[Mapping[str, Any]], path: Path) -> Path | 
     x = [f.get("wall_s", f["frame"]) for f in frames]
     ax.plot(x, [f["frame_ms"] for f in frames], lw=1.2, color="black", label="frame")
     bottom = [0.0] * len(frames)
-    for phase, colour in (("simulate", "#4c72b0"), ("sync", "#55a868"), ("draw", "#c44e52")):
+    phases = (("network", "#dd8452"), ("simulate", "#4c72b0"), ("sync", "#55a868"),
+              ("draw", "#c44e52"))  # fmt: skip
+    for phase, colour in phases:
         values = [f.get(f"{phase}_ms", 0.0) for f in frames]
         top = [b + v for b, v in zip(bottom, values, strict=True)]
         ax.fill_between(x, bottom, top, step="mid", alpha=0.35, color=colour, label=phase)
         bottom = top
+    if all("cpu_ms" in f for f in frames):
+        cpu = [f["cpu_ms"] for f in frames]
+        ax.plot(x, cpu, lw=0.8, color="#937860", ls=":", label="processor time")
     shots = [(xi, f["frame_ms"]) for xi, f in zip(x, frames, strict=True) if f.get("screenshot")]
     if shots:
         ax.scatter(

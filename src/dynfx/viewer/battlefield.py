@@ -64,6 +64,7 @@ from dynfx.terrain.world import World
 from dynfx.viewer.director import Cue, Director, Scene, Shot, toggle_stratus
 from dynfx.viewer.eye import EyeState, MouseEye
 from dynfx.viewer.fragments import FragmentNode
+from dynfx.viewer.frame_stats import spikes
 from dynfx.viewer.shell import Tool, ViewerApp
 from dynfx.viewer.terrain_node import view_ground
 from dynfx.winds.population import CloudState, step
@@ -618,7 +619,7 @@ class BattlefieldTool(Tool):
         self.frame_report = {
             "renderer": self.app.renderer(),
             "size": list(self.app.options.size),
-            "summary": stats.summary(),
+            "summary": {**stats.summary(), "frames_over_100_ms_after_1_s": float(spikes(samples))},
             "samples": samples,
             "counts_last": self.counts(),
         }

@@ -36,10 +36,15 @@ class FrameStats:
         frame_ms: float,
         phase_ms: Mapping[str, float],
         counts: Mapping[str, int],
+        cpu_ms: float | None = None,
     ) -> dict[str, Any]:
-        """Add one frame: its number, simulated time, wall time and each phase's time."""
+        """Add one frame: its number, simulated time, wall time and each phase's time; and
+        ``cpu_ms``, the processor time the process spent on it (every thread: the renderer's
+        too), which a busy machine does not stretch as it stretches the wall time."""
         rec: dict[str, Any] = {"frame": frame, "t": round(t, 9), "frame_ms": frame_ms}
         rec.update({f"{k}_ms": phase_ms.get(k, 0.0) for k in PHASES})
+        if cpu_ms is not None:
+            rec["cpu_ms"] = cpu_ms
         rec["counts"] = dict(counts)
         self.add(rec)
         return rec
@@ -71,7 +76,34 @@ class FrameStats:
             "mean_fps": 1000.0 / mean if mean > 0 else 0.0,
             "worst_fps": 1000.0 / times[-1] if times[-1] > 0 else 0.0,
             **{f"mean_{p}_ms": sum(f[f"{p}_ms"] for f in steady) / len(steady) for p in PHASES},
+            **_cpu_summary(steady),
         }
+
+
+def _cpu_summary(frames: list[dict[str, Any]]) -> dict[str, float]:
+    """Mean, p95 and worst processor time per frame, where the frames have it."""
+    cpu = sorted(f["cpu_ms"] for f in frames if "cpu_ms" in f)
+    if not cpu:
+        return {}
+    return {
+        "mean_cpu_ms": sum(cpu) / len(cpu),
+        "p95_cpu_ms": cpu[min(len(cpu) - 1, int(0.95 * len(cpu)))],
+        "worst_cpu_ms": cpu[-1],
+    }
+
+
+#: a frame longer than this is a spike (the view's target: none after its first second)
+SPIKE_MS = 100.0
+
+
+def spikes(samples: list[dict[str, Any]], over_ms: float = SPIKE_MS, after_s: float = 1.0) -> int:
+    """How many of ``samples`` (frame records, on the clock of their ``wall_s``, else ``t``)
+    took longer than ``over_ms``, counting from ``after_s`` seconds after the first one."""
+    if not samples:
+        return 0
+    key = "wall_s" if "wall_s" in samples[0] else "t"
+    start = samples[0][key] + after_s
+    return sum(1 for f in samples if f[key] >= start and f["frame_ms"] > over_ms)
 
 
 def stats_document(

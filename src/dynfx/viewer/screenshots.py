@@ -1,17 +1,30 @@
 """Screenshots: the last drawn frame of a window or offscreen buffer, saved as PNG.
 
-The frame is copied at once; the PNG is encoded there and then, or on a background thread so that a
-tool photographing a live exercise does not stall its frame (:meth:`Screenshots.join` waits for
-those files and reports the first that could not be written).
+The frame is copied at once; it is converted and encoded as PNG there and then, or on a
+background thread, at the lowest priority, so that a tool photographing a live exercise does not
+stall its frames (:meth:`Screenshots.join` waits for those files and reports the first that could
+not be written).
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 import threading
 from pathlib import Path
 from typing import Any
 
 from dynfx.errors import UserError
+
+
+def yield_to_the_frames() -> None:
+    """Lower the calling thread's priority as far as it goes (Linux: a thread's own nice value):
+    a background PNG encoding then takes only the processor time the frames leave. On two cores
+    it otherwise takes one from the renderer's threads, and the next frames draw up to twice as
+    slowly. Where threads have no priority of their own this does nothing."""
+    # not Linux, or not allowed: it encodes at the usual priority
+    with contextlib.suppress(AttributeError, OSError):
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
 
 
 class Screenshots:
@@ -30,14 +43,14 @@ class Screenshots:
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tex = window.getScreenshot()
-        image = PNMImage()
-        if tex is None or not tex.store(image):
+        tex = window.getScreenshot()  # the frame's pixels, copied: the rest can wait
+        if tex is None or not tex.hasRamImage():
             raise UserError(f"could not read the frame for screenshot {path}")
         name = Filename.fromOsSpecific(str(path.resolve()))
 
         def write() -> None:
-            if not image.write(name):
+            image = PNMImage()
+            if not tex.store(image) or not image.write(name):
                 self._failed.append(path)
 
         if wait:
@@ -45,7 +58,12 @@ class Screenshots:
             if self._failed:
                 raise UserError(f"could not write screenshot {path}")
         else:
-            thread = threading.Thread(target=write, name=f"screenshot {path.name}")
+
+            def write_aside() -> None:
+                yield_to_the_frames()
+                write()
+
+            thread = threading.Thread(target=write_aside, name=f"screenshot {path.name}")
             thread.start()
             self._writers.append(thread)
         return path

@@ -17,6 +17,7 @@ The names the tools and commands use are all importable from here.
 
 from __future__ import annotations
 
+import gc
 import json
 import time
 from collections.abc import Callable
@@ -76,6 +77,7 @@ class ViewerApp:
         self._show_stats = False
         self._draw_start = 0.0
         self._frame_wall_start = time.perf_counter()
+        self._frame_cpu_start = time.process_time()
         self._last_wall = time.perf_counter()
         self._phase: dict[str, float] = {}
         self._screenshots = Screenshots()
@@ -185,7 +187,10 @@ class ViewerApp:
         phase["draw"] = (end - self._draw_start) * 1000.0
         frame_ms = (end - self._frame_wall_start) * 1000.0 if self.frame else sum(phase.values())
         self._frame_wall_start = end
-        self.stats.record(self.frame, self.t, frame_ms, phase, self.tool.counts())
+        cpu = time.process_time()
+        cpu_ms = (cpu - self._frame_cpu_start) * 1000.0
+        self._frame_cpu_start = cpu
+        self.stats.record(self.frame, self.t, frame_ms, phase, self.tool.counts(), cpu_ms)
         self.frame += 1
         if self.options.frames is not None and self.frame >= self.options.frames:
             self.quit()
@@ -194,12 +199,14 @@ class ViewerApp:
     def run(self) -> int:
         """Run frames until ``--frames`` is reached, ``escape`` is pressed or the tool quits."""
         self.tool.setup(self)
+        settle_garbage()
         tm = self.base.taskMgr
         # ShowBase's igLoop (sort 50) culls and draws; our phases run after the event manager.
         tm.add(self._frame_task, "dynfx-frame", sort=10)
         tm.add(self._before_draw, "dynfx-before-draw", sort=49)
         tm.add(self._after_draw, "dynfx-after-draw", sort=51)
         self._frame_wall_start = time.perf_counter()
+        self._frame_cpu_start = time.process_time()
         try:
             while self._running:
                 tm.step()
@@ -210,6 +217,7 @@ class ViewerApp:
                 self.write_stats(self.options.stats)
             self.tool.on_exit()
         finally:
+            gc.unfreeze()  # what the run leaves is garbage like any other again
             self.base.destroy()
         return 0
 
@@ -220,6 +228,14 @@ class ViewerApp:
             self.tool.title, o.offscreen, o.size, o.frame_rate, self.renderer(), self.stats
         )
         path.write_text(json.dumps(doc, indent=1))
+
+
+def settle_garbage() -> None:
+    """Collect what set-up left and freeze the rest: Python's full collection then walks only
+    what the frames made since, not every object of Panda3D, the models and the tool (a 40-90 ms
+    pause in the middle of a frame otherwise, every few seconds of a busy view)."""
+    gc.collect()
+    gc.freeze()
 
 
 def run_tool(tool: Tool, options: ViewerOptions) -> int:

@@ -3,23 +3,31 @@ measured in the same run.
 
 Workloads: Entity State, Fire and Detonation PDUs and Reply Object records, each decoded and
 encoded two ways: per object (frozen dataclasses, `decode_datagram` / `encode_pdu`) and in batch
-(numpy structure-of-arrays, `dynfx.dis.batch_state` / `dynfx.dis.batch`, 4096 datagrams a call). opendis runs in its own virtual environment
-(bench/.opendis-venv, made on demand; it pins numpy < 2, so it stays out of the product's
-environment) in a subprocess; dynfx runs in this process. opendis has no Reply Object, so its
-baseline for records is a parser written the opendis way (its DataInputStream / DataOutputStream
-and its Vector3Double / EulerAngles classes), which is how an opendis user would add the PDU.
+(numpy structure-of-arrays, `dynfx.dis.batch_state` / `dynfx.dis.batch`, 4096 datagrams a call).
+Per-object decoding keeps every result in a list (the targets' figure); `*_decode_drop` decodes the
+same PDUs the way a receiver loop does, dropping each result before the next, which shows how much
+of the kept figure is CPython's allocator and garbage collector rather than the decoder. Both
+sides run the same number of per-object operations.
+
+opendis runs in its own virtual environment (bench/.opendis-venv, made on demand; it pins
+numpy < 2, so it stays out of the product's environment) in a subprocess; dynfx runs in this
+process. opendis has no Reply Object, so its baseline for records is a parser written the opendis
+way (its DataInputStream / DataOutputStream and its Vector3Double / EulerAngles classes), which is
+how an opendis user would add the PDU.
 
     python bench/bench_dis.py            # small (CI) size
     python bench/bench_dis.py --full     # full size
     python bench/bench_dis.py --opendis-python /path/to/python   # an existing opendis environment
 
-Prints one JSON object: ops/s of each side, ratios (dynfx / opendis) and the targets.
+Prints one JSON object: the machine (CPU model, cores, load), ops/s of each side (per second of
+CPU time of the measuring process, on both sides), ratios (dynfx / opendis) and the targets.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -28,6 +36,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from common import machine
 from dynfx.dis import (
     BurstDescriptor,
     CreateModify,
@@ -49,6 +58,8 @@ from dynfx.dis.paging import page_reply_object
 HERE = Path(__file__).resolve().parent
 BATCH = 4096  # datagrams per batch call: a busy receiver's frame, small enough to stay in cache
 VENV = HERE / ".opendis-venv"
+# issue 14: per-object decode (results kept) over opendis, at least
+PER_OBJECT_DECODE_TARGETS = {"entity_state": 10.0, "fire": 5.0, "detonation": 5.0}
 
 PEER = r'''
 import json, sys, time
@@ -107,7 +118,7 @@ def serialize_reply_object(header, records):
 def best(fn, n):
     t = float("inf")
     for _ in range(reps):
-        s = time.perf_counter(); fn(); t = min(t, time.perf_counter() - s)
+        s = time.process_time(); fn(); t = min(t, time.process_time() - s)
     return n / t
 
 out = {}
@@ -116,6 +127,10 @@ for name, hexes in spec["pdus"].items():
     n = spec["n"]
     loop = (grams * (n // len(grams) + 1))[:n]
     out[name + "_decode"] = best(lambda: [createPdu(g) for g in loop], n)
+    def drain():
+        for g in loop:
+            createPdu(g)
+    out[name + "_decode_drop"] = best(drain, n)
     pdus = [createPdu(g) for g in grams]
     loop_p = (pdus * (n // len(pdus) + 1))[:n]
     def enc():
@@ -136,12 +151,20 @@ print(json.dumps(out))
 '''
 
 
+def drain(grams: list[bytes]) -> None:
+    """Decode each datagram and drop the result, as a receiver loop does."""
+    for g in grams:
+        decode_datagram(g)
+
+
 def best(fn: Callable[[], object], n: int, reps: int) -> float:
+    """Operations per second of ``fn`` (``n`` operations), best of ``reps``, in CPU time of this
+    process: on a shared machine other jobs then slow a figure less than they would wall time."""
     t = float("inf")
     for _ in range(reps):
-        s = time.perf_counter()
+        s = time.process_time()
         fn()
-        t = min(t, time.perf_counter() - s)
+        t = min(t, time.process_time() - s)
     return n / t
 
 
@@ -241,6 +264,7 @@ def main() -> int:
     ap.add_argument("--opendis-python", help="python of an environment with opendis installed")
     ap.add_argument("--no-opendis", action="store_true", help="skip the opendis peer")
     args = ap.parse_args()
+    before = machine()
     n = 200_000 if args.full else 20_000
     n_records = 200_000 if args.full else 20_000
     reps = 5 if args.full else 3
@@ -250,6 +274,12 @@ def main() -> int:
     grams = {k: [encode_pdu(p, h) for p, h in v] for k, v in loads.items()}
     ro = reply_objects(n_records)
     nrec = sum((len(g) - 16) // 80 for g in ro)
+    # Per-object workloads run the same operations on both sides (opendis is slow, so a tenth of
+    # the batch size). Same count matters: the kept results cost garbage-collector time that grows
+    # with how many are alive, so a side keeping ten times as many would pay more per operation.
+    n_obj = max(2000, n // 10)
+    ro_obj = ro[: max(1, len(ro) // 10)]
+    nrec_obj = sum((len(g) - 16) // 80 for g in ro_obj)
     kinds = {"entity_state": ENTITY_STATE, "fire": FIRE, "detonation": DETONATION}
 
     # the workloads, each checked before it is timed (what we time must be right)
@@ -259,29 +289,34 @@ def main() -> int:
         items = [decode_datagram(g)[0] for g in gs]
         pairs = [(i.pdu, i.header) for i in items if isinstance(i, Decoded)]
         assert len(pairs) == len(gs) and [encode_pdu(p, h) for p, h in pairs] == gs
-        lp = (pairs * (n // len(pairs) + 1))[:n]
+        lo = loop[:n_obj]
+        lp = (pairs * (n_obj // len(pairs) + 1))[:n_obj]
         chunks = [loop[i : i + BATCH] for i in range(0, n, BATCH)]
         kind = kinds[name]
         batches = [decode_batch(c, kind) for c in chunks]
         assert sum(map(len, batches)) == n and [g for b in batches for g in encode_batch(b)] == loop
-        timed[name + "_decode"] = (lambda loop=loop: [decode_datagram(g) for g in loop], n)  # type: ignore[misc]
-        timed[name + "_encode"] = (lambda lp=lp: [encode_pdu(p, h) for p, h in lp], n)  # type: ignore[misc]
+        timed[name + "_decode"] = (lambda lo=lo: [decode_datagram(g) for g in lo], n_obj)  # type: ignore[misc]
+        timed[name + "_decode_drop"] = (lambda lo=lo: drain(lo), n_obj)  # type: ignore[misc]
+        timed[name + "_encode"] = (lambda lp=lp: [encode_pdu(p, h) for p, h in lp], n_obj)  # type: ignore[misc]
         timed[name + "_batch_decode"] = (
             lambda c=chunks, k=kind: [decode_batch(x, k) for x in c],
             n,
         )  # type: ignore[misc]
         timed[name + "_batch_encode"] = (lambda b=batches: [encode_batch(x) for x in b], n)  # type: ignore[misc]
-    decoded = [decode_datagram(g)[0] for g in ro]
+    decoded = [decode_datagram(g)[0] for g in ro_obj]
     pairs_ro = [(d.pdu, d.header) for d in decoded if isinstance(d, Decoded)]
-    assert [encode_pdu(p, h) for p, h in pairs_ro] == ro
+    assert [encode_pdu(p, h) for p, h in pairs_ro] == ro_obj
     ro_chunks = [ro[i : i + BATCH] for i in range(0, len(ro), BATCH)]
     ro_batches = [decode_reply_objects(c) for c in ro_chunks]
     assert sum(map(len, ro_batches)) == nrec
     assert [
         g for b in ro_batches for g in encode_reply_objects(b, protocol_version=7, timestamp=99)
     ] == ro
-    timed["reply_object_records_decode"] = (lambda: [decode_datagram(g) for g in ro], nrec)
-    timed["reply_object_records_encode"] = (lambda: [encode_pdu(p, h) for p, h in pairs_ro], nrec)
+    timed["reply_object_records_decode"] = (lambda: [decode_datagram(g) for g in ro_obj], nrec_obj)
+    timed["reply_object_records_encode"] = (
+        lambda: [encode_pdu(p, h) for p, h in pairs_ro],
+        nrec_obj,
+    )
     timed["reply_object_records_batch_decode"] = (
         lambda: [decode_reply_objects(c) for c in ro_chunks],
         nrec,
@@ -299,10 +334,10 @@ def main() -> int:
         if python is None:
             peer["reason"] = how
     spec_doc = {
-        "n": max(2000, n // 10),  # opendis is slow: fewer operations, the same per-op timing
+        "n": n_obj,
         "reps": reps,
         "pdus": {k: [g.hex() for g in v] for k, v in grams.items()},
-        "reply_object": [g.hex() for g in ro[: max(1, len(ro) // 10)]],
+        "reply_object": [g.hex() for g in ro_obj],
     }
 
     # interleave the two sides, round by round, and keep each side's best: a busy machine slows
@@ -340,10 +375,13 @@ def main() -> int:
         "size": "full" if args.full else "small",
         "ops_per_workload": n,
         "reply_object_records": nrec,
+        "ops_per_object_workload": n_obj,
+        "reply_object_records_per_object": nrec_obj,
         "repeats_best_of": reps,
         "interleaved_rounds": rounds,
         "batch_datagrams_per_call": BATCH,
         "python": sys.version.split()[0],
+        "machine": before,
         "dynfx_ops_per_s": {k: round(v) for k, v in ours.items()},
     }
     if failure:
@@ -371,12 +409,17 @@ def main() -> int:
             if base in got:
                 ratios[k] = round(v / got[base], 1)
         result["ratios_vs_opendis"] = ratios
+        result["target_per_object_decode_met"] = {
+            f"{k}_decode >= {t:g}x": ratios[f"{k}_decode"] >= t
+            for k, t in PER_OBJECT_DECODE_TARGETS.items()
+        }
         result["target_30x_met"] = {
             "per_object": {k: r >= 30 for k, r in ratios.items() if "batch" not in k},
             "batch": {k: r >= 30 for k, r in ratios.items() if "batch" in k},
         }
     result["opendis"] = peer
     result["target_batch_5M_records_per_s_met"] = ours["reply_object_records_batch_decode"] >= 5e6
+    result["load_average_after"] = [round(v, 2) for v in os.getloadavg()]
     print(json.dumps(result, indent=2))
     return 0
 

@@ -7,14 +7,19 @@ import struct
 import pytest
 
 from dynfx.dis import (
+    BurstDescriptor,
     CreateModify,
+    DeadReckoning,
     Decoded,
     DecodeError,
     DecodeStats,
     Deletion,
+    Detonation,
     EntityState,
     FieldError,
+    Fire,
     Header,
+    Marking,
     ReplyObject,
     RequestId,
     SequenceRecord,
@@ -114,6 +119,87 @@ def test_entity_state_variable_parameter_count_must_match_length() -> None:
         and err.kind == "count"
         and "3 variable parameters need 192" in err.reason
     )
+
+
+def _relength(pdu: bytes, count: int, count_at: int, extra: int) -> bytes:
+    """``pdu`` with its variable parameter count set to ``count`` and ``extra`` zero bytes added
+    (the length field follows)."""
+    data = bytearray(pdu)
+    data[count_at] = count
+    data = (data + bytes(max(extra, 0)))[: len(pdu) + extra]
+    struct.pack_into(">H", data, 8, len(data))
+    return bytes(data)
+
+
+@pytest.mark.parametrize(
+    ("pdu", "count_at", "fixed"),
+    [(EntityState((1, 1, 1)), 19, 144), (Detonation((1, 1, 1)), 101, 104)],
+    ids=["entity_state", "detonation"],
+)
+def test_variable_parameter_count_and_length_disagree_either_way(
+    pdu: EntityState | Detonation, count_at: int, fixed: int
+) -> None:
+    plain = encode_pdu(pdu)
+    name = "Entity State" if fixed == 144 else "Detonation"
+    cases = {
+        (
+            0,
+            16,
+        ): f"{name}: 0 variable parameters need {fixed} bytes, the length field says {fixed + 16}",
+        (
+            1,
+            0,
+        ): f"{name}: 1 variable parameters need {fixed + 16} bytes, the length field says {fixed}",
+        (
+            2,
+            16,
+        ): f"{name}: 2 variable parameters need {fixed + 32} bytes, the length field says {fixed + 16}",
+    }
+    for (count, extra), reason in cases.items():
+        (err,) = decode_datagram(_relength(plain, count, count_at, extra))
+        assert isinstance(err, DecodeError)
+        assert (err.kind, err.field_offset, err.reason) == ("count", count_at, reason)
+    (err,) = decode_datagram(_relength(plain, 0, count_at, -8))
+    assert isinstance(err, DecodeError)
+    assert (err.kind, err.field_offset) == ("length", 8)
+    assert (
+        err.reason == f"{name}: length field says {fixed - 8} bytes, the fixed part needs {fixed}"
+    )
+    (item,) = decode_datagram(_relength(plain, 1, count_at, 16))
+    assert isinstance(item, Decoded) and item.pdu.variable_parameters == (VariableParameter(0),)
+
+
+def test_fire_length_must_be_96() -> None:
+    for extra in (-4, 4):
+        data = bytearray(encode_pdu(Fire((1, 1, 1))) + bytes(max(extra, 0)))[: 96 + extra]
+        struct.pack_into(">H", data, 8, len(data))
+        (err,) = decode_datagram(bytes(data))
+        assert isinstance(err, DecodeError) and (err.kind, err.field_offset) == ("length", 8)
+        assert err.reason == f"Fire: length field says {96 + extra} bytes, the layout needs 96"
+
+
+def test_decoded_standard_pdus_are_real_frozen_instances() -> None:
+    import dataclasses
+
+    es = EntityState(
+        (1, 2, 3),
+        dead_reckoning=DeadReckoning(4, bytes(15), (0.5, 0.0, 0.0)),
+        marking=Marking(1, "TANK"),
+        variable_parameters=(VariableParameter(1, bytes(range(15))),),
+    )
+    fire = Fire((1, 2, 3), burst_descriptor=BurstDescriptor((2, 2, 222, 1, 8, 0, 0), 1000))
+    det = Detonation((1, 2, 3), burst_descriptor=BurstDescriptor(quantity=3))
+    for pdu in (es, fire, det):
+        (item,) = decode_datagram(encode_pdu(pdu))
+        assert isinstance(item, Decoded)
+        got = item.pdu
+        assert type(got) is type(pdu) and got == pdu and hash(got) == hash(pdu)
+        nested = [getattr(got, f.name) for f in dataclasses.fields(got)]
+        for obj in [got, *(o for o in nested if dataclasses.is_dataclass(o))]:
+            assert type(obj).__name__ in {"EntityState", "Fire", "Detonation", "DeadReckoning",
+                                          "Marking", "BurstDescriptor"}  # fmt: skip
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                setattr(obj, dataclasses.fields(obj)[0].name, 1)
 
 
 def test_unknown_types_are_kept_whole() -> None:

@@ -2,10 +2,12 @@
 
 Decoders get their values from ``struct`` unpacking, which already guarantees every integer's range
 and every float's width, so running ``__post_init__`` again would only cost time. ``builder(cls)``
-returns a positional constructor that fills a mutable twin of the frozen, slotted class (same
-slots, so the same memory layout) with plain attribute stores and then gives the object its real
-class: half the cost of writing each slot through its descriptor, and the result is an ordinary
-frozen instance (``==``, ``hash``, ``FrozenInstanceError`` on assignment).
+returns a positional constructor that allocates a bare instance of a mutable twin of the frozen,
+slotted class (same slots, so the same memory layout), fills the slots with plain attribute stores
+and then gives the object its real class. No ``__init__`` runs and no descriptor is called through
+Python: one function call per object, less than half of what the validating constructor costs, and
+the result is an ordinary frozen instance (``==``, ``hash``, ``FrozenInstanceError`` on
+assignment).
 """
 
 from __future__ import annotations
@@ -18,17 +20,18 @@ T = TypeVar("T")
 
 
 def builder(cls: type[T]) -> Callable[..., T]:
+    """A positional constructor of ``cls`` (a frozen, slotted dataclass) that skips validation:
+    only for values whose ranges the wire format already bounds."""
     names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
     if tuple(getattr(cls, "__slots__", ())) != tuple(names):
         raise TypeError(f"builder: {cls.__name__} must be a slotted dataclass")
+    twin = type(f"_{cls.__name__}Twin", (object,), {"__slots__": tuple(names)})
     args = ", ".join(names)
-    env: dict[str, Any] = {}
-    body = "\n".join(f"    self.{n} = {n}" for n in names) or "    pass"
-    exec(f"def __init__(self, {args}):\n{body}\n", env)  # noqa: S102 - field names only
-    twin = type(
-        f"_{cls.__name__}Twin", (object,), {"__slots__": tuple(names), "__init__": env["__init__"]}
+    stores = "".join(f"    o.{n} = {n}\n" for n in names)
+    env: dict[str, Any] = {"_new": object.__new__, "_twin": twin, "_cls": cls}
+    source = (
+        f"def build({args}):\n    o = _new(_twin)\n{stores}    o.__class__ = _cls\n    return o\n"
     )
-    env = {"_twin": twin, "_cls": cls}
-    exec(f"def build({args}):\n    o = _twin({args})\n    o.__class__ = _cls\n    return o\n", env)  # noqa: S102
+    exec(source, env)  # noqa: S102 - generated from the dataclass's own field names only
     fn: Callable[..., T] = env["build"]
     return fn

@@ -142,11 +142,15 @@ _unpack = FIXED.unpack_from
 
 
 def decode_entity_state(buf: bytes, start: int, length: int) -> EntityState:
-    expect_at_least("Entity State", length, ENTITY_STATE_SIZE)
+    if length < ENTITY_STATE_SIZE:
+        expect_at_least("Entity State", length, ENTITY_STATE_SIZE)
     v = _unpack(buf, start + 12)
-    params = decode_variable_parameters(
-        "Entity State", buf, start, v[4], ENTITY_STATE_SIZE, length, 19
-    )
+    if v[4] or length != ENTITY_STATE_SIZE:  # most Entity States carry no variable parameters
+        params = decode_variable_parameters(
+            "Entity State", buf, start, v[4], ENTITY_STATE_SIZE, length, 19
+        )
+    else:
+        params = ()
     return _es(
         v[0:3],
         v[3],

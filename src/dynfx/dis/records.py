@@ -71,11 +71,8 @@ class BurstDescriptor:
 
 BURST = BURST_LAYOUT.struct
 _vp = builder(VariableParameter)
-_burst = builder(BurstDescriptor)
-
-
-def burst_from(v: tuple[int, ...]) -> BurstDescriptor:
-    return _burst(v[0:7], v[7], v[8], v[9], v[10])
+# BurstDescriptor(munition_type, warhead, fuse, quantity, rate) from unpacked wire values
+build_burst = builder(BurstDescriptor)
 
 
 def burst_values(b: BurstDescriptor) -> tuple[int, ...]:

@@ -23,7 +23,7 @@ from dynfx.dis.records import (
     BurstDescriptor,
     EntityId,
     VariableParameter,
-    burst_from,
+    build_burst,
     burst_from_json,
     burst_json,
     burst_values,
@@ -115,14 +115,16 @@ class Detonation:
 
 _fire = builder(Fire)
 _det = builder(Detonation)
+_unpack_fire = FIRE.unpack_from
+_unpack_detonation = DETONATION.unpack_from
 
 
 def decode_fire(buf: bytes, start: int, length: int) -> Fire:
-    expect_length("Fire", length, FIRE_SIZE)
-    v = FIRE.unpack_from(buf, start + 12)
-    return _fire(
-        v[0:3], v[3:6], v[6:9], v[9:12], v[12], v[13:16], burst_from(v[16:27]), v[27:30], v[30]
-    )
+    if length != FIRE_SIZE:
+        expect_length("Fire", length, FIRE_SIZE)
+    v = _unpack_fire(buf, start + 12)
+    burst = build_burst(v[16:23], v[23], v[24], v[25], v[26])
+    return _fire(v[0:3], v[3:6], v[6:9], v[9:12], v[12], v[13:16], burst, v[27:30], v[30])
 
 
 def encode_fire(p: Fire) -> bytes:
@@ -133,11 +135,15 @@ def encode_fire(p: Fire) -> bytes:
 
 
 def decode_detonation(buf: bytes, start: int, length: int) -> Detonation:
-    expect_at_least("Detonation", length, DETONATION_SIZE)
-    v = DETONATION.unpack_from(buf, start + 12)
-    params = decode_variable_parameters(
-        "Detonation", buf, start, v[33], DETONATION_SIZE, length, 101
-    )
+    if length < DETONATION_SIZE:
+        expect_at_least("Detonation", length, DETONATION_SIZE)
+    v = _unpack_detonation(buf, start + 12)
+    if v[33] or length != DETONATION_SIZE:
+        params = decode_variable_parameters(
+            "Detonation", buf, start, v[33], DETONATION_SIZE, length, 101
+        )
+    else:
+        params = ()
     return _det(
         v[0:3],
         v[3:6],
@@ -145,7 +151,7 @@ def decode_detonation(buf: bytes, start: int, length: int) -> Detonation:
         v[9:12],
         v[12:15],
         v[15:18],
-        burst_from(v[18:29]),
+        build_burst(v[18:25], v[25], v[26], v[27], v[28]),
         v[29:32],
         v[32],
         params,

@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -29,28 +28,11 @@ from datetime import date
 from pathlib import Path
 from typing import Any
 
+from common import machine
 from dynfx.exercise.simulated import Cell, CellResult, cells, markdown_table, run_cell
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "reliability.md"
 BEGIN, END = "<!-- bench_faults: begin -->", "<!-- bench_faults: end -->"
-
-
-def machine() -> dict[str, Any]:
-    model = platform.processor() or "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu_model": model,
-        "cpu_count": os.cpu_count(),
-        "cpus_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-        "load_average_1_5_15min": [round(v, 2) for v in os.getloadavg()],
-        "python": platform.python_version(),
-    }
 
 
 def _cell(args: tuple[Cell, list[int]]) -> tuple[CellResult, float]:

@@ -8,10 +8,15 @@
 2. Sustained Create/Modify throughput through a terrain-manager process over loopback UDP with
    zero loss: Detonation PDUs in (64 firing hosts, as each owns at most 32,767 records),
    Create/Modify PDUs out, recorder on; baseline: the same traffic
-   through a plain forwarding process (dynfx.net.relay, no faults) in the same run.
-3. A late joiner reconciling 65,535 entities (three owning hosts): wall-clock seconds until its
-   matrix equals the terrain manager's (in process, fake network clock; the reply rate limit sets
-   the network time, reported too); baseline: only decoding the same Reply Object pages.
+   through a plain forwarding process (dynfx.net.relay, no faults) in the same run
+   (``ratio_to_baseline``); CPU seconds of each process. ``in_process``: the same Detonations
+   through the engine in this process, with the default battlefield's ground and without one,
+   PDUs per CPU second (where the time per PDU goes).
+3. A late joiner reconciling 65,535 entities (three owning hosts): seconds until its matrix
+   equals the terrain manager's, by phase -- request, reply, decode, apply -- wall and CPU (in
+   process, the engines joined directly on a fake clock; the reply rate limit sets the network
+   time, reported too); baseline: only decoding the same Reply Object pages.
+   late_joiner_udp: the same over loopback UDP between two processes.
 4. dem_load: loading a real DEM as the exercise's ground -- dynfx.terrain.elevation.load_ground of
    the 1201 x 1201 DTED level 1 tile in ../shared/data (its whole footprint: crop, reprojection
    onto the ENU grid, datum) -- beside rasterio's plain read of the same file, best of 3 each, in
@@ -233,16 +238,72 @@ def throughput(n: int) -> dict[str, Any]:
             sink.close()
     tmr, base = results["terrain_manager"], results["relay_baseline"]
     tmr["ratio_to_baseline"] = round(tmr["pdus_per_s"] / max(base["pdus_per_s"], 1), 3)
-    tmr["target_pdus_per_s"] = 20_000
+    tmr["target_pdus_per_s"] = 50_000
+    tmr["target_ratio_to_baseline"] = 0.10
+    results["in_process"] = {
+        ground: _throughput_in_process(dets[: min(n, 10_000)], tmp, ground == "default_ground")
+        for ground in ("default_ground", "no_ground")
+    }
     results["load_average_1min"] = os.getloadavg()[0]
     results["cpus"] = os.cpu_count()
     return results
 
 
+def _throughput_in_process(dets: list[bytes], tmp: Path, ground: bool) -> dict[str, Any]:
+    """The same Detonations through a terrain-manager engine in this process (recorder on,
+    rounds of 64 datagrams as the pump hands them over), with the default battlefield's ground
+    deformed by every crater or with no ground kept: where the CPU time per PDU goes."""
+    from dynfx.terrain import elevation
+    from dynfx.terrain.frame import ORIGIN
+    from dynfx.terrain.recorder import Recorder
+
+    hf = elevation.load_ground(elevation.DEFAULT_DEM, origin=ORIGIN).heightfield()
+    db = tmp / f"in_process_{ground}.db"
+    tm = TerrainManager(
+        ManagerConfig(1, 1), wall=time.time, recorder=Recorder(db), ground=hf if ground else None
+    )
+    bundles = [(b"".join(dets[i : i + 14]), ("127.0.0.1", 9)) for i in range(0, len(dets), 14)]
+    c = time.process_time()
+    for k in range(0, len(bundles), 64):
+        _receive(tm, bundles[k : k + 64], 0.0)
+        tm.datagrams_to_send(0.0)
+    cpu = time.process_time() - c
+    return {"pdus": len(dets), "craters": tm.craters, "cpu_seconds": round(cpu, 3),
+            "pdus_per_cpu_s": round(len(dets) / max(cpu, 1e-9))}  # fmt: skip
+
+
+def _receive(engine: Any, datagrams: list[tuple[bytes, tuple[str, int]]], now: float) -> None:
+    """A receive round, in batch where the engine takes rounds (so the code before it runs too)."""
+    receive_all = getattr(engine, "receive_datagrams", None)
+    if receive_all is not None:
+        receive_all(datagrams, now)
+    else:
+        for data, addr in datagrams:
+            engine.receive_datagram(data, addr, now)
+
+
+def _decode_pages(pages: list[bytes]) -> int:
+    """Records in the pages, decoded as the player decodes them (the batch decoder where the
+    player has it, else the object decoder)."""
+    from dynfx.dis import batch
+
+    if hasattr(Player, "receive_datagrams") and hasattr(batch, "decode_reply_object_pages"):
+        arrays, _ = batch.decode_reply_object_pages(pages)
+        return len(arrays)
+    return sum(
+        len(it.pdu.records) for d in pages for it in decode_datagram(d) if hasattr(it, "pdu")
+    )
+
+
 def late_joiner(n: int, hosts: int = 3) -> dict[str, Any]:
-    net = SimNet()
-    tm = TerrainManager(ManagerConfig(1, 1), wall=lambda: net.now)
-    net.add(("10.0.0.1", 3000), tm)
+    """A late joiner catching up with ``n`` entities in one process, the two engines joined
+    directly on a fake clock (the reply rate limit sets that clock: ``network_seconds``).
+    Phases, wall and CPU seconds of this process: request (the player's Request ID and Request
+    Objects, the terrain manager's Reply ID and its reply jobs), reply (the terrain manager
+    releasing the pages), decode (the pages decoded alone, the player's decoder; also the
+    baseline) and apply (the player taking the pages in, less their decoding)."""
+    tm_addr, me = ("10.0.0.1", 3000), ("10.0.0.99", 3000)
+    tm = TerrainManager(ManagerConfig(1, 1), wall=lambda: 1.7e9)
     rng = random.Random(5)
     t_build = time.perf_counter()
     for i in range(n):
@@ -252,43 +313,56 @@ def late_joiner(n: int, hosts: int = 3) -> dict[str, Any]:
             tm.datagrams_to_send(0.0)
     tm.datagrams_to_send(0.0)
     build_s = time.perf_counter() - t_build
+    p = Player(PlayerConfig(1, 99, (1, 1), terrain_manager_addr=tm_addr), wall=lambda: 1.7e9)
+    wall = {"request": 0.0, "reply": 0.0, "apply": 0.0}
+    cpu = dict(wall)
     pages: list[bytes] = []
-    net.tap = lambda now, src, dst, data: pages.append(data) if src == ("10.0.0.1", 3000) else None
-    p = Player(PlayerConfig(1, 99, (1, 1)), wall=lambda: net.now)
-    net.add(("10.0.0.99", 3000), p)
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    start = net.now
-    while True:
-        net.run_for(0.05)
-        if len(p.matrix) == n and not p.holes():
+
+    def timed(phase: str, fn: Any) -> Any:
+        w, c = time.perf_counter(), time.process_time()
+        out = fn()
+        wall[phase] += time.perf_counter() - w
+        cpu[phase] += time.process_time() - c
+        return out
+
+    now = 0.0
+    while now < 120.0:
+        p.handle_timer(now)
+        requests = [(d, me) for d, _ in p.datagrams_to_send(now)]
+        timed("request", lambda: _receive(tm, requests, now))  # noqa: B023
+        out = timed("reply", lambda: tm.datagrams_to_send(now))  # noqa: B023
+        got = [d for d, dest in out if dest == me]
+        replies = [d for d in got if d[2] == 235]  # Reply Object pages
+        pages += replies
+        phase = "apply" if replies else "request"
+        timed(phase, lambda: _receive(p, [(d, tm_addr) for d in got], now))  # noqa: B023
+        if p.sync and not p.holes():
             break
-        if net.now - start > 120:
-            break
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+        nxt = [t for t in (tm.next_timer(), p.next_timer()) if t is not None]
+        now = max(now + 1e-3, min(nxt) if nxt else now + 1e-3)
     equal = p.matrix.digest() == tm.matrix.digest()
-    t1 = time.perf_counter()
-    decoded = sum(
-        len(it.pdu.records)
-        for d in pages
-        for it in decode_datagram(d)
-        if hasattr(getattr(it, "pdu", None), "records")
-    )  # noqa: B009
-    decode_s = time.perf_counter() - t1
+    w, c = time.perf_counter(), time.process_time()
+    decoded = _decode_pages(pages)
+    wall["decode"], cpu["decode"] = time.perf_counter() - w, time.process_time() - c
+    wall["apply"] = max(0.0, wall["apply"] - wall["decode"])
+    cpu["apply"] = max(0.0, cpu["apply"] - cpu["decode"])
+    total = sum(wall.values())
     return {
         "entities": n,
         "owning_hosts": hosts,
         "converged": equal,
-        "wall_seconds": round(wall, 3),
-        "cpu_seconds": round(cpu, 3),
-        "network_seconds": round(net.now - start, 3),
-        "target_seconds": 2.0,
+        "wall_seconds": round(total, 3),
+        "cpu_seconds": round(sum(cpu.values()), 3),
+        "phases_wall_seconds": {k: round(v, 3) for k, v in wall.items()},
+        "phases_cpu_seconds": {k: round(v, 3) for k, v in cpu.items()},
+        "network_seconds": round(now, 3),
+        "target_seconds": 0.5,
+        "request_objects": p.stats.pdus_out["request_object"],
         "reply_datagrams": len(pages),
         "reply_bytes": sum(map(len, pages)),
-        "baseline_decode_only_seconds": round(decode_s, 3),
+        "baseline_decode_only_seconds": round(wall["decode"], 3),
         "records_decoded": decoded,
-        "ratio_to_baseline": round(wall / max(decode_s, 1e-9), 2),
+        "ratio_to_baseline": round(total / max(wall["decode"], 1e-9), 2),
         "setup_seconds": round(build_s, 2),
     }
 
@@ -337,7 +411,7 @@ def late_joiner_udp(n: int, hosts: int = 3) -> dict[str, Any]:
         and summary["holes"] == 0
         and summary["digest"] == tm.matrix.digest(),
         "seconds_from_request_id_to_complete": None if done is None else round(done - joined, 3),
-        "target_seconds": 2.0,
+        "target_seconds": 0.5,
         "request_objects": summary["stats"]["pdus_out"].get("request_object", 0),
         "reply_objects": summary["stats"]["pdus_in"].get("reply_object", 0),
     }

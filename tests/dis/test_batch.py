@@ -9,6 +9,7 @@ from dynfx.dis import (
     Decoded,
     DecodeError,
     EntityState,
+    Header,
     ReplyObject,
     SequenceRecord,
     decode_datagram,
@@ -116,3 +117,32 @@ def test_equal_pages_fast_path_agrees_with_the_general_path() -> None:
     assert fast.records.tobytes() == general.records.tobytes() == shifted.records.tobytes()
     assert fast.location[:, 0].tolist() == [r.location[0] for r in recs]
     assert fast.number.tolist() == list(range(90))
+
+
+def test_batch_create_modify_encoder_writes_what_the_object_encoder_writes() -> None:
+    from dynfx.dis.batch import CREATE_MODIFY_SIZE, RecordArrays, encode_create_modifies
+
+    cms = [
+        CreateModify(
+            SequenceRecord(1, 10 + i, 65535 - i),
+            i + 1,
+            1 + i % 5,
+            2,
+            (1.5 * i, -2.25, 1e6 + i),
+            (0.5, 0.25, -0.125),
+            (-1.5, 0.0),
+            (-3.0, 3.0),
+            (-2.0, 2.5),
+            i % 7,
+        )  # fmt: skip
+        for i in range(40)
+    ]
+    stamps = np.arange(40, dtype=np.uint32) * 1000 + 7
+    arrays = decode_reply_objects([encode_pdu(ReplyObject(tuple(cms)), Header())])
+    got = encode_create_modifies(RecordArrays(arrays.records), stamps, 7, 3)
+    want = b"".join(
+        encode_pdu(cm, Header(protocol_version=7, exercise_id=3, timestamp=int(t)))
+        for cm, t in zip(cms, stamps, strict=True)
+    )
+    assert len(got) == 40 * CREATE_MODIFY_SIZE
+    assert got == want

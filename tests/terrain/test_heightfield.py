@@ -287,3 +287,30 @@ def test_scalar_height_and_normal_on_a_crater() -> None:
     assert abs(float(hf.height(500.0, 500.0)) + 2.5) < 1e-3
     assert hf.normal(500.0, 500.0).shape == (3,)
     assert abs(float(hf.elevation(500.0, 500.0)) + 2.5) < 1e-3
+
+
+@pytest.mark.parametrize("cell", [80.0, 10.0, 3.3])
+def test_a_craters_tiles_hold_its_profile_at_every_fine_node_of_their_cells(cell: float) -> None:
+    """Offsets are computed only over the crater's own box: every fine node of every cell it
+    touches (outside the box too) holds the rounded profile, and untiled cells hold none."""
+    rng = np.random.default_rng(9)
+    z = rng.normal(0.0, 3.0, (13, 11)).astype(np.float32)
+    hf = HeightField(z, 0.0, 0.0, cell)
+    for n in range(40):
+        cx, cy = rng.uniform(-5.0, 10 * cell + 5.0), rng.uniform(-5.0, 12 * cell + 5.0)
+        psi = float(rng.choice([0.0, rng.uniform(-3.0, 3.0)]))
+        shape = CraterShape(cx, cy, *rng.uniform(0.5, 12.0, 2), rng.uniform(0.1, 4.0), psi)
+        hf.set_crater((1, 1, 1), None)
+        win = hf.set_crater((1, 1, 1), shape)
+        assert win == hf.crater_window(shape)
+        if win is None:
+            continue
+        k, f = hf.k, hf.fine
+        for j in range(win.j0, win.j1):
+            for i in range(win.i0, win.i1):
+                xs = hf.x0 + np.arange(i * k, (i + 1) * k + 1, dtype=np.float64) * f
+                ys = hf.y0 + np.arange(j * k, (j + 1) * k + 1, dtype=np.float64) * f
+                mm = np.rint(shape.offsets(xs[None, :], ys[:, None]) * 1000.0).astype(np.int32)
+                bare = HeightField(z, 0.0, 0.0, cell).fine_heights(j, i)
+                assert np.array_equal(hf.fine_heights(j, i), bare + mm * 0.001), (n, j, i)
+                assert ([j, i] in hf.tiled_cells().tolist()) == bool(mm.any())

@@ -12,15 +12,26 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
 from dynfx.dis.bundle import DecodeError, decode_datagram
-from dynfx.dis.destructible import LIST_HEAD_SIZE, RECORD_LAYOUT, RECORD_SIZE, REPLY_OBJECT_HEAD
+
+if TYPE_CHECKING:
+    from dynfx.dis.batch_state import PduIndex
+from dynfx.dis.destructible import (
+    LIST_HEAD_SIZE,
+    RECORD_LAYOUT,
+    RECORD_SIZE,
+    REPLY_OBJECT_HEAD,
+    CreateModify,
+)
 from dynfx.dis.enums import PduType
-from dynfx.dis.header import HEADER_LAYOUT
+from dynfx.dis.header import HEADER_LAYOUT, HEADER_SIZE
+from dynfx.dis.registry import BY_CLASS
 
 WIRE_RECORD = RECORD_LAYOUT.dtype()  # the same layout as the object codec's struct
 assert WIRE_RECORD.itemsize == RECORD_SIZE
@@ -79,14 +90,14 @@ def to_arrays(wire: NDArray[np.void], errors: list[DecodeError] | None = None) -
 
 
 def _locate(
-    datagrams: Sequence[bytes],
+    datagrams: Sequence[bytes], index: PduIndex | None = None
 ) -> tuple[bytes, NDArray[np.int64], NDArray[np.int64], list[DecodeError]]:
     """(joined datagrams, start of each valid Reply Object's records, their record counts, errors)
     with bundles split on the length field, vectorised across datagrams; a DecodeError (worded as
     :func:`dynfx.dis.decode_datagram` words it) for each PDU skipped. Other types are passed over."""
     from dynfx.dis.batch_state import index_datagrams
 
-    idx = index_datagrams(datagrams)
+    idx = index_datagrams(datagrams) if index is None else index
     sel = np.flatnonzero(idx.pdu_type == PduType.REPLY_OBJECT)
     start, length = idx.start[sel], idx.length[sel]
     buf = np.frombuffer(idx.joined, dtype=np.uint8)
@@ -106,6 +117,23 @@ def _locate(
     return idx.joined, start[ok] + LIST_HEAD_SIZE, body[ok] // RECORD_SIZE, errors
 
 
+def reply_objects_only(
+    datagrams: Sequence[bytes], exercise_id: int, index: PduIndex | None = None
+) -> NDArray[np.bool_]:
+    """Per datagram: whether it holds only well-formed Reply Object PDUs of the exercise (so
+    :func:`decode_reply_object_pages` reads it exactly as the object decoder would)."""
+    from dynfx.dis.batch_state import index_datagrams, made_of
+
+    idx = index_datagrams(datagrams) if index is None else index
+    buf = np.frombuffer(idx.joined, dtype=np.uint8)
+    body = idx.length - LIST_HEAD_SIZE
+    fit = (idx.pdu_type == PduType.REPLY_OBJECT) & (body >= 0) & (body % RECORD_SIZE == 0)
+    at = idx.start[fit]
+    count = buf[at + 14].astype(np.int64) << 8 | buf[at + 15]
+    fit[fit] = (count == body[fit] // RECORD_SIZE) & (buf[at + 1] == exercise_id)
+    return made_of(datagrams, idx, fit)
+
+
 def reply_object_bodies(datagrams: Sequence[bytes]) -> tuple[bytes, list[DecodeError]]:
     """The record bytes of every valid Reply Object PDU in the datagrams, back to back, and a
     DecodeError for each PDU skipped."""
@@ -116,7 +144,25 @@ def reply_object_bodies(datagrams: Sequence[bytes]) -> tuple[bytes, list[DecodeE
 
 def decode_reply_objects(datagrams: Sequence[bytes]) -> RecordArrays:
     """Every record of every Reply Object PDU in the datagrams, as native arrays."""
-    joined, first, counts, errors = _locate(datagrams)
+    return _gather(*_locate(datagrams))
+
+
+def decode_reply_object_pages(
+    datagrams: Sequence[bytes], index: PduIndex | None = None
+) -> tuple[RecordArrays, list[int]]:
+    """Every Reply Object PDU of the datagrams in the order they came (bundles included): all
+    their records as native arrays, and how many records each PDU holds (0 for an empty one).
+    ``index``: the datagrams' :func:`dynfx.dis.batch_state.index_datagrams`, if made already."""
+    joined, first, counts, errors = _locate(datagrams, index)
+    order = np.argsort(first, kind="stable")  # _locate goes by bundle position, not arrival
+    first, counts = first[order], counts[order]
+    return _gather(joined, first, counts, errors), counts.tolist()
+
+
+def _gather(
+    joined: bytes, first: NDArray[np.int64], counts: NDArray[np.int64], errors: list[DecodeError]
+) -> RecordArrays:
+    """The records of PDUs whose first record starts at ``first`` and which hold ``counts``."""
     total = int(counts.sum())
     if not total:
         return RecordArrays(np.zeros(0, dtype=NATIVE_RECORD), errors)
@@ -179,3 +225,32 @@ def encode_reply_objects(
         rest = RecordArrays(arrays.records[whole:])
         out.append(head(n % per) + encode_records(rest))
     return out
+
+
+CREATE_MODIFY_SIZE = HEADER_SIZE + RECORD_SIZE  # 92
+#: a Create/Modify PDU: the header, then the record (the object codec's layout)
+WIRE_CREATE_MODIFY = np.dtype([("header", HEADER_LAYOUT.dtype()), ("record", WIRE_RECORD)])
+assert WIRE_CREATE_MODIFY.itemsize == CREATE_MODIFY_SIZE
+
+
+def encode_create_modifies(
+    arrays: RecordArrays,
+    timestamps: NDArray[np.uint32] | int,
+    protocol_version: int = 6,
+    exercise_id: int = 1,
+) -> bytes:
+    """Create/Modify PDUs of arrays' records, back to back (92 bytes each; bundles are cuts of
+    this at multiples of 92), each with its own DIS timestamp; padding is written as zero."""
+    pdus = np.zeros(len(arrays), dtype=WIRE_CREATE_MODIFY)
+    head = pdus["header"]
+    head["protocol_version"] = protocol_version
+    head["exercise_id"] = exercise_id
+    head["pdu_type"] = PduType.CREATE_MODIFY
+    head["protocol_family"] = BY_CLASS[CreateModify].family
+    head["timestamp"] = timestamps
+    head["length"] = CREATE_MODIFY_SIZE
+    rec = pdus["record"]
+    for name in NATIVE_RECORD.names or ():
+        if not name.startswith("_pad"):
+            rec[name] = arrays.records[name]
+    return pdus.tobytes()

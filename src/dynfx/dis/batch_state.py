@@ -165,6 +165,16 @@ def index_datagrams(datagrams: Sequence[bytes]) -> PduIndex:
     )
 
 
+def made_of(datagrams: Sequence[bytes], idx: PduIndex, fit: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Per datagram: whether every byte of it lies in PDUs that ``fit`` (one flag per PDU of
+    ``idx``, the index of ``datagrams``) passes; an empty datagram passes nothing."""
+    n = len(datagrams)
+    sizes = np.fromiter(map(len, datagrams), dtype=np.int64, count=n)
+    covered = np.bincount(idx.datagram, weights=fit * idx.length, minlength=n)
+    out: NDArray[np.bool_] = (covered == sizes) & (sizes > 0)
+    return out
+
+
 def native_dtype(wire: np.dtype[np.void]) -> np.dtype[np.void]:
     """The same fields in native byte order (one ``astype`` converts a whole batch)."""
     fields = []

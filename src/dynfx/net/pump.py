@@ -36,10 +36,15 @@ class Pump:
         if ready:
             batch = self.transport.receive()
             now = self.clock()
-            for data, addr in batch:
-                if self.on_datagram is not None:
+            if self.on_datagram is not None:
+                for data, addr in batch:
                     self.on_datagram(data, addr, now)
-                self.engine.receive_datagram(data, addr, now)
+            receive_all = getattr(self.engine, "receive_datagrams", None)
+            if receive_all is not None:  # an engine that takes a round at once (in batch)
+                receive_all(batch, now)
+            else:
+                for data, addr in batch:
+                    self.engine.receive_datagram(data, addr, now)
             n = len(batch)
         now = self.clock()
         nt = self.engine.next_timer()

@@ -10,11 +10,12 @@ recorder's PDU log need, is the ``wall`` callable every engine is given when it 
 from __future__ import annotations
 
 from collections import Counter, deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from dynfx.dis import DecodeError, Header, decode_datagram, encode_pdu
+from dynfx.dis.batch_state import PduIndex
 from dynfx.dis.timestamp import from_clock
 from dynfx.sansio import Addr, Outgoing
 from dynfx.terrain.events import Event
@@ -23,6 +24,8 @@ from dynfx.terrain.heightfield import HeightField
 from dynfx.terrain.matrix import HostMatrix
 
 BANDWIDTH_WINDOW_S = 5.0
+#: rounds of fewer datagrams are taken one datagram at a time (the arrays' fixed cost is more)
+BATCH_MIN = 8
 MAX_EVENTS = 10_000
 
 
@@ -135,6 +138,22 @@ class EngineBase:
         self._bundle.append(data)
         self._bundle_len += len(data)
 
+    def send_bundled(self, pdus: bytes, size: int, name: str) -> None:
+        """Queue back-to-back PDUs of ``size`` bytes each to everyone, sharing datagrams exactly
+        as :meth:`send` with ``bundle`` would share them one by one."""
+        n = len(pdus) // size
+        self.stats.pdus_out[name] += n
+        i = 0
+        while i < n:
+            room = (self.max_datagram - self._bundle_len) // size
+            if room <= 0:
+                self._flush_bundle()
+                room = max(1, self.max_datagram // size)
+            k = min(room, n - i)
+            self._bundle.append(pdus[i * size : (i + k) * size])
+            self._bundle_len += k * size
+            i += k
+
     def _flush_bundle(self) -> None:
         if self._bundle:
             self._out.append((b"".join(self._bundle), None))
@@ -159,6 +178,41 @@ class EngineBase:
         return self.events.popleft() if self.events else None
 
     # -- input -----------------------------------------------------------------------------------
+    @staticmethod
+    def in_runs(
+        batch: Sequence[tuple[bytes, Addr]],
+        fast: Sequence[bool],
+        run: Callable[[list[bytes], PduIndex | None], None],
+        one: Callable[[bytes, Addr], None],
+        index: PduIndex,
+    ) -> None:
+        """Hand each run of consecutive datagrams that ``fast`` passes to ``run`` (in batch,
+        with ``index`` when the run is the whole round) and every other datagram to ``one``, in
+        arrival order."""
+        if all(fast):
+            run([data for data, _ in batch], index)
+            return
+        i, n = 0, len(batch)
+        while i < n:
+            j = i
+            while j < n and fast[j]:
+                j += 1
+            if j > i:
+                run([data for data, _ in batch[i:j]], None)
+                i = j
+            else:
+                one(*batch[i])
+                i += 1
+
+    def count_in(self, datagrams: Sequence[bytes], now: float) -> None:
+        """Count datagrams decoded in batch as :meth:`decode` counts each."""
+        self._header = None
+        st = self.stats
+        for data in datagrams:
+            st.datagrams_in += 1
+            st.bytes_in += len(data)
+            st.traffic(now, len(data))
+
     def decode(self, data: bytes, now: float) -> list[tuple[Header, Any]]:
         """The PDUs of a datagram that belong to this exercise (the rest counted and dropped)."""
         self._header = None

@@ -156,6 +156,14 @@ class HeightField:
                 out[m] += self._offset_in(t[m], u[m], v[m])
         return out.reshape(shape)
 
+    def cells_at(self, x: F64, y: F64) -> list[tuple[int, int]]:
+        """The base cell ``(i, j)`` whose tile :meth:`height` reads at each point."""
+        fx = np.clip((x - self.x0) / self.cell, 0.0, self.nx)
+        fy = np.clip((y - self.y0) / self.cell, 0.0, self.ny)
+        i = np.minimum(fx.astype(np.intp), self.nx - 1)
+        j = np.minimum(fy.astype(np.intp), self.ny - 1)
+        return list(zip(i.tolist(), j.tolist(), strict=True))
+
     def _offset_in(self, t: I32, u: F64, v: F64) -> F64:
         """Bilinear deformation (metres) at fractions ``u, v`` of tiled cells ``t``."""
         k = self.k
@@ -296,7 +304,8 @@ class HeightField:
         self._tiles = self._tiles[:0]
         self._free.clear()
 
-    def _add(self, shape: CraterShape, sign: int) -> Window | None:
+    def crater_window(self, shape: CraterShape) -> Window | None:
+        """The base cells ``shape`` can change (None: it lies wholly outside the field)."""
         x0, y0, x1, y1 = shape.bounds()
         c = self.cell
         i0 = max(0, math.floor((x0 - self.x0) / c))
@@ -305,41 +314,60 @@ class HeightField:
         j1 = min(self.ny, math.floor((y1 - self.y0) / c) + 1)
         if i0 >= i1 or j0 >= j1:
             return None
-        k = self.k
-        # fine nodes of the window as whole fine indices, so neighbouring tiles share the bits
-        gi = np.arange(i0 * k, i1 * k + 1, dtype=np.float64)
-        gj = np.arange(j0 * k, j1 * k + 1, dtype=np.float64)
-        xs = self.x0 + gi * self.fine
-        ys = self.y0 + gj * self.fine
+        return Window(i0, j0, i1, j1)
+
+    def _add(self, shape: CraterShape, sign: int) -> Window | None:
+        win = self.crater_window(shape)
+        if win is None:
+            return None
+        k, f = self.k, self.fine
+        # only the fine nodes of the crater's box (one node of margin; beyond it the profile
+        # rounds to 0 mm) are computed: whole fine indices, so neighbouring tiles share the bits
+        x0, y0, x1, y1 = shape.bounds()
+        a0 = max(win.i0 * k, math.floor((x0 - self.x0) / f) - 1)
+        a1 = min(win.i1 * k, math.ceil((x1 - self.x0) / f) + 1)
+        b0 = max(win.j0 * k, math.floor((y0 - self.y0) / f) - 1)
+        b1 = min(win.j1 * k, math.ceil((y1 - self.y0) / f) + 1)
+        xs = self.x0 + np.arange(a0, a1 + 1, dtype=np.float64) * f
+        ys = self.y0 + np.arange(b0, b1 + 1, dtype=np.float64) * f
         mm = np.rint(shape.offsets(xs[None, :], ys[:, None]) * 1000.0).astype(np.int32)
         if sign < 0:
             mm = -mm
-        nj, ni = j1 - j0, i1 - i0
-        r, c = mm.strides
-        # each base cell's (k + 1) x (k + 1) nodes, neighbours sharing their edge nodes (a view)
-        blocks = np.lib.stride_tricks.as_strided(
-            mm, shape=(nj, ni, k + 1, k + 1), strides=(k * r, k * c, r, c), writeable=False
-        )
-        js, is_ = np.nonzero(blocks.any(axis=(2, 3)))
-        if len(js):
-            cells_j, cells_i = js + j0, is_ + i0
-            slots = self._tile_of[cells_j, cells_i]
-            for n in np.flatnonzero(slots < 0):  # new tiles: few, and only on a first crater
-                slots[n] = self._tile_of[cells_j[n], cells_i[n]] = self._new_tile()
-            self._tiles[slots] += blocks[js, is_]
-            level = ~self._tiles[slots].any(axis=(1, 2))
-            for n in np.flatnonzero(level):  # back to level: freed, the sparse form canonical
-                self._tile_of[cells_j[n], cells_i[n]] = -1
-                self._free.append(int(slots[n]))
-        return Window(i0, j0, i1, j1)
+        for j in range(win.j0, win.j1):
+            r0, r1 = max(j * k, b0), min((j + 1) * k, b1)  # the cell's rows, edges shared
+            for i in range(win.i0, win.i1):
+                c0, c1 = max(i * k, a0), min((i + 1) * k, a1)
+                part = mm[r0 - b0 : r1 - b0 + 1, c0 - a0 : c1 - a0 + 1]
+                if part.any():
+                    self._add_to_tile(j, i, r0 - j * k, c0 - i * k, part)
+        return win
+
+    def _add_to_tile(self, j: int, i: int, r: int, c: int, part: I32) -> None:
+        """Add millimetres ``part`` at fine node (r, c) of base cell (j, i)'s tile."""
+        slot = int(self._tile_of[j, i])
+        if slot < 0:  # a new tile: only on a cell's first crater
+            slot = self._new_tile()
+            self._tile_of[j, i] = slot
+        tile = self._tiles[slot]
+        here = tile[r : r + part.shape[0], c : c + part.shape[1]]
+        here += part
+        if (
+            not here.any() and not tile.any()
+        ):  # back to level: freed, so the sparse form stays canonical
+            self._tile_of[j, i] = -1
+            self._free.append(slot)
 
     def _new_tile(self) -> int:
         if not self._free:  # grow by doubling; the new slots are free, lowest first
             n = len(self._tiles)
-            grown = np.zeros((max(8, 2 * n), self.k + 1, self.k + 1), dtype=np.int32)
-            grown[:n] = self._tiles
-            self._free.extend(range(len(grown) - 1, n - 1, -1))
-            self._tiles = grown
+            size = max(8, 2 * n)
+            try:  # in place (realloc moves the pages of a large array instead of copying them)
+                self._tiles.resize((size, self.k + 1, self.k + 1), refcheck=True)
+            except ValueError:  # a view, or referenced elsewhere: copy
+                grown = np.zeros((size, self.k + 1, self.k + 1), dtype=np.int32)
+                grown[:n] = self._tiles
+                self._tiles = grown
+            self._free.extend(range(size - 1, n - 1, -1))
         return self._free.pop()
 
     # -- drawing and sharing ---------------------------------------------------------------------

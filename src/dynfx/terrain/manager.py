@@ -16,6 +16,10 @@ Rules beyond the thesis (docs/terrain.md):
   :meth:`TerrainManager.flush_recorder`, logs the datagrams announcing them and commits, and
   :meth:`datagrams_to_send` takes it before it releases anything, so nothing reaches the network
   unrecorded.
+- **Receive rounds** (:meth:`TerrainManager.receive_datagrams`, what the pump hands over) take
+  datagrams of nothing but Detonations as arrays (:mod:`dynfx.terrain.detonations`) and do to
+  each exactly what :meth:`TerrainManager.receive_datagram` does; a round's Create/Modify PDUs
+  are encoded together and its changes committed in one transaction.
 - **Replies** are paged (:mod:`dynfx.terrain.wire`) and rate-limited per requester and in total;
   pending reply jobs are bounded per requester and in total, and requesters are bounded too
   (:mod:`dynfx.terrain.replies`).
@@ -25,10 +29,13 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from itertools import islice
 from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from dynfx.dis import (
     Appearance,
@@ -45,14 +52,21 @@ from dynfx.dis import (
     RequestId,
     RequestObject,
 )
+from dynfx.dis.batch import CREATE_MODIFY_SIZE, encode_create_modifies
+from dynfx.dis.batch_state import PduIndex, index_datagrams
+from dynfx.dis.header import HEADER, HEADER_SIZE
 from dynfx.dis.paging import entries_per_pdu, records_per_pdu
 from dynfx.dis.point_object import crater_appearance
+from dynfx.dis.registry import BY_TYPE
 from dynfx.dis.seq import WINDOW, back_from, unwrap, wire
 from dynfx.sansio import Addr, Outgoing
-from dynfx.terrain.damage import CRATER_RESULTS, IMPACT_RESULTS, DamageTable
-from dynfx.terrain.engine import EngineBase
+from dynfx.terrain.craters import crater_shape
+from dynfx.terrain.damage import CRATER_RESULTS, IMPACT_RESULTS, Crater, DamageTable
+from dynfx.terrain.detonations import DetonationRun, decode_run, detonations_only
+from dynfx.terrain.engine import BATCH_MIN, EngineBase
 from dynfx.terrain.entities import EntityTable
 from dynfx.terrain.events import Changed, CraterMade, Refused
+from dynfx.terrain.footprints import FootprintIndex
 from dynfx.terrain.frame import Frame
 from dynfx.terrain.heightfield import HeightField
 from dynfx.terrain.matrix import (
@@ -62,6 +76,7 @@ from dynfx.terrain.matrix import (
     Bounds,
     HostKey,
     HostMatrix,
+    Pair,
     Record,
     tombstone,
 )
@@ -69,8 +84,11 @@ from dynfx.terrain.recorder import Recorder
 from dynfx.terrain.replies import ReplyQueue
 from dynfx.terrain.wire import (
     MIN_PAGE_RECORDS,
+    Body,
     heads_entries,
     overlapping_pages,
+    record_arrays,
+    reply_object_bodies,
     to_create_modify,
     to_deletion,
 )
@@ -140,6 +158,11 @@ class TerrainManager(EngineBase):
         if recorder is not None:
             self.next_object_id.update(recorder.load(self.matrix))
         self.follow_ground(self.matrix)
+        self.footprints = FootprintIndex()  # what an entity impact can hit
+        for r in self.matrix.visible():
+            self.footprints.update(r)
+        self._announce: list[Record] = []  # Create/Modify records still to encode (in batch)
+        self._crater_extents: dict[Crater, tuple[Pair, Pair, Pair]] = {}
         self.entities = EntityTable()
         self._rng = random.Random(config.seed)
         self.replies = ReplyQueue(
@@ -185,12 +208,13 @@ class TerrainManager(EngineBase):
             raise AssertionError(f"own change not applied: {applied}")
         if self.recorder is not None:
             self.recorder.record_change(rec, self.next_object_id.get(rec.owner, 1))
+        self.footprints.update(rec)
         if kind is PduType.DELETION:
             self.send(self.encode(to_deletion(rec)), "deletion", bundle=self.config.bundle)
+        elif self.config.bundle:  # encoded with the others of this round, in order
+            self._announce.append(rec)
         else:
-            self.send(
-                self.encode(to_create_modify(rec)), "create_modify", bundle=self.config.bundle
-            )
+            self.send(self.encode(to_create_modify(rec)), "create_modify")
         self.emit(Changed(rec, kind, applied))
         self._keep_window(rec.owner)
         return rec
@@ -306,32 +330,112 @@ class TerrainManager(EngineBase):
             return
         if pdu.detonation_result in CRATER_RESULTS:
             c = self.damage.crater(bd.munition_type, bd.warhead, bd.quantity)
-            if c is None:
-                return
-            r = c.diameter_m / 2.0
-            z = 0.0 if ground is None else float(ground.height(p[0], p[1]))
-            rec = self.create_modify(
-                owner, object_type=ObjectType.CRATER, object_material=c.material,
-                location=(p[0], p[1], z), height=(-c.depth_m, 0.0), length=(-r, r),
-                width=(-r, r), appearance=Appearance.INTACT,
-            )  # fmt: skip
-            if rec is not None:
-                self.craters += 1
-                self.emit(CraterMade(rec, c.rule))
-                if self.config.point_objects:
-                    self._point_object(rec, c.diameter_m, c.depth_m, pdu.location)
+            if c is not None:
+                z = 0.0 if ground is None else float(ground.height(p[0], p[1]))
+                self._crater(owner, c, (p[0], p[1], z), pdu.location)
         elif pdu.detonation_result in IMPACT_RESULTS:
-            hit = self._object_at(p)
-            if hit is None:
-                return
-            after = self.damage.impact(hit.object_type, hit.appearance, bd.warhead)
-            if after is not None and after != hit.appearance:
-                self.create_modify(
-                    hit.owner, object_id=hit.object_id, object_type=hit.object_type,
-                    object_material=hit.object_material, location=hit.location,
-                    orientation=hit.orientation, height=hit.height, length=hit.length,
-                    width=hit.width, appearance=after,
-                )  # fmt: skip
+            self._impact(p, bd.warhead)
+
+    def _on_detonation_run(self, run: DetonationRun) -> None:
+        """What :meth:`_on_detonation` does to each Detonation of ``run``, in order, with the
+        ground's extent and heights looked up for all of them at once. A crater changes the
+        heights of the base cells under it, so a later point in one of those cells is looked up
+        again after it."""
+        pts = run.point
+        finite: NDArray[np.bool_] = np.asarray(np.isfinite(pts).all(axis=1))
+        xs, ys = np.where(finite, pts[:, 0], 0.0), np.where(finite, pts[:, 1], 0.0)
+        ground = self.ground
+        inside, zs, cells = finite, np.zeros(len(run)), [(0, 0)] * len(run)
+        if ground is not None:
+            inside = finite & ground.contains(xs, ys)
+            zs = ground.height(xs, ys)
+            cells = ground.cells_at(xs, ys)
+        touched: set[tuple[int, int]] = set()  # base cells this run's craters changed
+        entities = self.entities
+        points, zl, good = pts.tolist(), zs.tolist(), finite.tolist()
+        for n, ok in enumerate(inside.tolist()):
+            if not good[n]:
+                self.stats.drops["bad_location"] += 1
+                continue
+            entities.remove(run.munition_id[n])
+            if not ok:
+                self.stats.drops["outside_extent"] += 1
+                continue
+            result = run.result[n]
+            if result in CRATER_RESULTS:
+                c = self.damage.crater(*run.burst[n])
+                if c is None:
+                    continue
+                x, y, z = points[n][0], points[n][1], zl[n]
+                if cells[n] in touched:
+                    z = float(self.ground.height(x, y))  # type: ignore[union-attr]
+                rec = self._crater(run.owner[n], c, (x, y, z), run.ecef(n))
+                if rec is not None and ground is not None:
+                    self._touch(rec, touched)
+            elif result in IMPACT_RESULTS:
+                self._impact((points[n][0], points[n][1], points[n][2]), run.burst[n][1])
+
+    def _touch(self, rec: Record, touched: set[tuple[int, int]]) -> None:
+        """Add the base cells ``rec``'s crater changes to ``touched``."""
+        assert self.ground is not None
+        shape = crater_shape(rec)
+        win = None if shape is None else self.ground.crater_window(shape)
+        if win is not None:
+            touched.update((i, j) for i in range(win.i0, win.i1) for j in range(win.j0, win.j1))
+
+    def _crater_fields(self, c: Crater) -> tuple[Pair, Pair, Pair]:
+        """A crater rule's height, length and width extents, rounded as the wire rounds them."""
+        got = self._crater_extents.get(c)
+        if got is None:
+            r = c.diameter_m / 2.0
+            v = _F32X9.unpack(_F32X9.pack(0.0, 0.0, 0.0, -c.depth_m, 0.0, -r, r, -r, r))
+            got = self._crater_extents[c] = ((v[3], v[4]), (v[5], v[6]), (v[7], v[8]))
+        return got
+
+    def _crater(
+        self,
+        owner: HostKey,
+        c: Crater,
+        location: tuple[float, float, float],
+        ecef: tuple[float, float, float],
+    ) -> Record | None:
+        """A new crater owned by ``owner``: what :meth:`create_modify` makes of it, with the
+        rule's rounded extents computed once."""
+        hl = self.matrix.add_host(owner)
+        if hl is None:
+            self.stats.drops["host_table_full"] += 1
+            return None
+        oid = self._allocate_object_id(owner)
+        if oid is None:
+            self.stats.drops["object_ids_exhausted"] += 1
+            self.emit(Refused(owner, "object_ids_exhausted"))
+            return None
+        height, length, width = self._crater_fields(c)
+        rec = Record(
+            owner, hl.head + 1, oid, ObjectType.CRATER, c.material,
+            (float(location[0]), float(location[1]), float(location[2])), (0.0, 0.0, 0.0),
+            height, length, width, Appearance.INTACT, self.header().timestamp,
+        )  # fmt: skip
+        self._make_change(rec, PduType.CREATE_MODIFY)
+        self.craters += 1
+        self.emit(CraterMade(rec, c.rule))
+        if self.config.point_objects:
+            self._point_object(rec, c.diameter_m, c.depth_m, ecef)
+        return rec
+
+    def _impact(self, p: tuple[float, float, float], warhead: int) -> None:
+        """An entity impact at ``p``: the object hit changes appearance as the damage table says."""
+        hit = self._object_at(p)
+        if hit is None:
+            return
+        after = self.damage.impact(hit.object_type, hit.appearance, warhead)
+        if after is not None and after != hit.appearance:
+            self.create_modify(
+                hit.owner, object_id=hit.object_id, object_type=hit.object_type,
+                object_material=hit.object_material, location=hit.location,
+                orientation=hit.orientation, height=hit.height, length=hit.length,
+                width=hit.width, appearance=after,
+            )  # fmt: skip
 
     def _point_object(
         self, rec: Record, diameter: float, depth: float, ecef: tuple[float, float, float]
@@ -348,17 +452,7 @@ class TerrainManager(EngineBase):
 
     def _object_at(self, p: tuple[float, float, float]) -> Record | None:
         """The standing non-crater object whose footprint holds ``p`` (5 m tolerance)."""
-        best: Record | None = None
-        for r in self.matrix.visible():
-            if r.object_type == ObjectType.CRATER:
-                continue
-            dx, dy = p[0] - r.location[0], p[1] - r.location[1]
-            inside = (
-                r.length[0] - 5 <= dx <= r.length[1] + 5 and r.width[0] - 5 <= dy <= r.width[1] + 5
-            )
-            if inside and (best is None or r.seq > best.seq):
-                best = r
-        return best
+        return self.footprints.object_at(p[0], p[1])
 
     # -- requests -------------------------------------------------------------------------------------
     def _admit_job(self, addr: Addr, now: float) -> bool:
@@ -417,8 +511,7 @@ class TerrainManager(EngineBase):
         if not self._admit_job(addr, now):
             return
         _, chain, _ = got
-        pages = overlapping_pages(chain, self.records_per_page)
-        replies = [ReplyObject(records=tuple(to_create_modify(r) for r in p)) for p in pages]
+        replies: list[Any] = reply_object_bodies(overlapping_pages(chain, self.records_per_page))
         if not replies:  # a filtered request that nothing matched: say so with an empty reply
             replies = [ReplyObject(records=())]
         self.replies.add(addr, replies, "reply_object")
@@ -434,11 +527,71 @@ class TerrainManager(EngineBase):
     def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
         if self.recorder is not None:
             self.recorder.log(self.wall(), "in", f"{addr[0]}:{addr[1]}", data)
+        self._receive(data, addr, now)
+
+    def receive_datagrams(self, batch: Sequence[tuple[bytes, Addr]], now: float) -> None:
+        """A receive round's datagrams, in order: the same as :meth:`receive_datagram` on each,
+        with the datagrams of nothing but Detonations decoded and handled as arrays."""
+        if len(batch) < BATCH_MIN:
+            for data, addr in batch:
+                self.receive_datagram(data, addr, now)
+            return
+        if self.recorder is not None:
+            t = self.wall()
+            for data, addr in batch:
+                self.recorder.log(t, "in", f"{addr[0]}:{addr[1]}", data)
+        datagrams = [data for data, _ in batch]
+        idx = index_datagrams(datagrams)
+        self.in_runs(
+            batch,
+            detonations_only(datagrams, idx).tolist(),
+            lambda run, index: self._receive_detonations(run, now, index),
+            lambda data, addr: self._receive(data, addr, now),
+            idx,
+        )
+
+    def _receive_detonations(
+        self, datagrams: list[bytes], now: float, index: PduIndex | None
+    ) -> None:
+        self.count_in(datagrams, now)
+        st = self.stats
+        run = decode_run(datagrams, self.frame, self.exercise_id, index)
+        if run.other_exercise:
+            st.drops["other_exercise"] += run.other_exercise
+        if len(run):
+            st.pdus_in[Detonation.NAME] += len(run)
+            self._on_detonation_run(run)
+
+    def _receive(self, data: bytes, addr: Addr, now: float) -> None:
         handlers = self._handlers
         for _header, pdu in self.decode(data, now):
             handler = handlers.get(type(pdu))
             if handler is not None:
                 handler(pdu, addr, now)
+
+    def send(
+        self, data: bytes, name: str, dest: Addr | None = None, *, bundle: bool = False
+    ) -> None:
+        self._encode_announcements()  # the Create/Modify PDUs queued before this one go first
+        super().send(data, name, dest, bundle=bundle)
+
+    def _flush_bundle(self) -> None:
+        self._encode_announcements()
+        super()._flush_bundle()
+
+    def _encode_announcements(self) -> None:
+        """Encode the queued Create/Modify records in one step and bundle them, in order."""
+        recs = self._announce
+        if not recs:
+            return
+        self._announce = []
+        pdus = encode_create_modifies(
+            record_arrays(recs),
+            np.array([r.time for r in recs], dtype=np.uint32),
+            self.protocol_version,
+            self.exercise_id,
+        )
+        self.send_bundled(pdus, CREATE_MODIFY_SIZE, "create_modify")
 
     def flush_recorder(self) -> None:
         """The one step that makes changes durable: the change datagrams queued for everyone go
@@ -458,9 +611,19 @@ class TerrainManager(EngineBase):
 
     def datagrams_to_send(self, now: float) -> list[Outgoing]:
         self.flush_recorder()
-        self.replies.release(now, self.encode, self._send_reply)
+        self.replies.release(now, self._encode_reply, self._send_reply)
         self._logged_out = 0
         return self._drain(now)
+
+    def _encode_reply(self, page: Any) -> bytes:
+        """A reply page's bytes, its header made now (pages wait for the rate limiter)."""
+        if type(page) is not Body:
+            return self.encode(page)
+        h = self.header()
+        return HEADER.pack(
+            h.protocol_version, h.exercise_id, page.pdu_type, BY_TYPE[page.pdu_type].family,
+            h.timestamp, HEADER_SIZE + len(page.data), h.pdu_status, h.padding,
+        ) + page.data  # fmt: skip
 
     def _send_reply(self, data: bytes, name: str, dest: Addr) -> None:
         if self.recorder is not None and self.config.log_replies:

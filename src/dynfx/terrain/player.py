@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -42,10 +42,12 @@ from dynfx.dis import (
     RequestObject,
     SequenceRecord,
 )
+from dynfx.dis.batch import decode_reply_object_pages, reply_objects_only
+from dynfx.dis.batch_state import PduIndex, index_datagrams
 from dynfx.dis.paging import entries_per_pdu
 from dynfx.dis.seq import WINDOW, unwrap, wire
 from dynfx.sansio import Addr, Outgoing
-from dynfx.terrain.engine import EngineBase
+from dynfx.terrain.engine import BATCH_MIN, EngineBase
 from dynfx.terrain.entities import DEACTIVATED, TIMEOUT_S, EntityId, EntityTable
 from dynfx.terrain.events import (
     Changed,
@@ -58,7 +60,7 @@ from dynfx.terrain.events import (
 from dynfx.terrain.frame import Frame, Vec3
 from dynfx.terrain.heightfield import HeightField
 from dynfx.terrain.intervals import IntervalSet
-from dynfx.terrain.matrix import HostKey, HostMatrix
+from dynfx.terrain.matrix import HostKey, HostMatrix, Record
 from dynfx.terrain.missile import (
     CLEARANCE_M,
     FLIGHT_STEP_S,
@@ -72,7 +74,7 @@ from dynfx.terrain.missile import (
     missile_state_pdu,
     plan_flight,
 )
-from dynfx.terrain.wire import from_create_modify, from_deletion
+from dynfx.terrain.wire import from_create_modify, from_deletion, record_rows
 
 FROM_START = 1
 STALE_BEHIND = 1024  # a Reply ID head further behind ours means we lost track: start afresh
@@ -80,6 +82,18 @@ MIN_EXT = -(1 << 62)
 HEARTBEAT_S = 5.0
 #: what ``receive_datagram`` does with a PDU of a class: ``handler(pdu, header, addr, now)``
 Handler = Callable[[Any, Header, Addr, float], None]
+#: a Reply Object record as :func:`dynfx.terrain.wire.record_rows` gives it: its integers
+#: (site, host, number, object ID, type, material, appearance) and its twelve floats
+PageRow = tuple[Sequence[int], Sequence[float]]
+
+
+def _row(cm: CreateModify) -> PageRow:
+    q = cm.sequence
+    return (
+        (q.site, q.host, q.number, cm.object_id, cm.object_type, cm.object_material,
+         cm.appearance),
+        (*cm.location, *cm.orientation, *cm.height, *cm.length, *cm.width),
+    )  # fmt: skip
 
 
 @dataclass
@@ -245,22 +259,35 @@ class Player(EngineBase):
     def _on_reply_object(self, pdu: ReplyObject, header: Header, addr: Addr, now: float) -> None:
         if not self._from_tm(addr, pdu):
             return
-        recs = pdu.records
-        if not recs:
-            return
-        key = recs[0].sequence.owner
-        if any(r.sequence.owner != key for r in recs):
+        if pdu.records:
+            self._apply_page([_row(cm) for cm in pdu.records], now)
+
+    def _apply_page(self, rows: Sequence[PageRow], now: float) -> None:
+        """One Reply Object page (its records as rows, in the page's order): the records go into
+        the matrix, and the numbers the page proves resolved are marked so."""
+        site, host = rows[0][0][0], rows[0][0][1]
+        key = (site, host)
+        if any(n[0] != site or n[1] != host for n, _ in rows):
             self.stats.drops["bad_reply"] += 1
             return
-        s = self._host(key, recs[0].sequence.number)
+        s = self._host(key, rows[0][0][2])
         if s is None:
             return
         s.heard = now
         exts: list[int] = []
-        apply = self.matrix.apply
-        for cm in recs:
-            ext = unwrap(cm.sequence.number, s.head)
-            apply(from_create_modify(cm, ext))
+        hl = self.matrix.add_host(key)  # the page is one host's: its list takes the run
+        if hl is None:  # pragma: no cover - _host made the list
+            return
+        apply, limit = hl.apply, self.matrix.max_records
+        for (_, _, number, oid, otype, material, app), f in rows:
+            ext = unwrap(number, s.head)
+            apply(
+                Record(
+                    key, ext, oid, otype, material, (f[0], f[1], f[2]), (f[3], f[4], f[5]),
+                    (f[6], f[7]), (f[8], f[9]), (f[10], f[11]), app,
+                ),
+                limit,
+            )  # fmt: skip
             if ext > s.head:
                 s.head = ext
             exts.append(ext)
@@ -279,25 +306,28 @@ class Player(EngineBase):
         s.resolved.trim_below(s.head - WINDOW + 1 - 1)
         if not s.holes():
             self.last_reconciled = now
+            s.asked = s.heard = -1e18  # answered: the next host may be asked at once
             if not any(h.holes() for h in self.sync.values()):
                 self.emit(Reconciled(len(self.sync)))
+            else:
+                self._schedule_repair(now)
 
     def _schedule_repair(self, at: float) -> None:
         if self._repair_at is None or at < self._repair_at:
             self._repair_at = at
 
     def _repair(self, now: float) -> None:
+        """Ask for the holes of one owning host at a time: the next host's Request Object goes
+        when the last one's answer is in (flow control by the receiver: a reply never waits
+        behind another of ours at the terrain manager, so its silence means loss), or when
+        ``repair_retry`` passed without a page."""
         self._repair_at = None
-        pending = False
-        for key in sorted(self.sync):
-            s = self.sync[key]
+        wanting = [(key, self.sync[key]) for key in sorted(self.sync) if self.sync[key].holes()]
+        if not wanting:
+            return
+        if not any(now - max(s.asked, s.heard) < self.config.repair_retry for _, s in wanting):
+            key, s = wanting[0]
             holes = s.holes()
-            if not holes:
-                continue
-            pending = True
-            busy = now - max(s.asked, s.heard) < self.config.repair_retry
-            if busy:
-                continue
             lo, hi = holes[0][0], holes[-1][1]
             bottom = s.head - WINDOW + 1
             lo_wire = FROM_START if lo <= bottom or lo <= 1 else wire(lo)
@@ -307,8 +337,7 @@ class Player(EngineBase):
             )
             self.send(self.encode(req), "request_object", self.tm_addr)
             s.asked = now
-        if pending:
-            self._schedule_repair(now + self.config.repair_retry)
+        self._schedule_repair(now + self.config.repair_retry)
 
     def request_id(self, now: float) -> None:
         """Thesis sendReqID: each known host's newest sequence number."""
@@ -445,6 +474,40 @@ class Player(EngineBase):
 
     def _on_detonation(self, pdu: Detonation, header: Header, addr: Addr, now: float) -> None:
         self.entities.remove(tuple(pdu.munition_id))  # type: ignore[arg-type]
+
+    def receive_datagrams(self, batch: Sequence[tuple[bytes, Addr]], now: float) -> None:
+        """A receive round's datagrams, in order: the same as :meth:`receive_datagram` on each,
+        with the terrain manager's datagrams of nothing but Reply Object pages (a catch-up)
+        decoded in one step and applied page by page."""
+        tm = self.tm_addr
+        if tm is None or len(batch) < BATCH_MIN:
+            for data, addr in batch:
+                self.receive_datagram(data, addr, now)
+            return
+        datagrams = [data for data, _ in batch]
+        idx = index_datagrams(datagrams)
+        pages = reply_objects_only(datagrams, self.exercise_id, idx).tolist()
+        self.in_runs(
+            batch,
+            [f and addr == tm for f, (_, addr) in zip(pages, batch, strict=True)],
+            lambda run, index: self._receive_reply_pages(run, now, index),
+            lambda data, addr: self.receive_datagram(data, addr, now),
+            idx,
+        )
+
+    def _receive_reply_pages(
+        self, datagrams: list[bytes], now: float, index: PduIndex | None
+    ) -> None:
+        self.count_in(datagrams, now)
+        arrays, counts = decode_reply_object_pages(datagrams, index)
+        self.stats.pdus_in[ReplyObject.NAME] += len(counts)
+        ints, floats = record_rows(arrays)
+        rows: list[PageRow] = list(zip(ints, floats, strict=True))
+        start = 0
+        for n in counts:
+            if n:
+                self._apply_page(rows[start : start + n], now)
+            start += n
 
     def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
         handlers = self._handlers

@@ -17,8 +17,13 @@ thesis's PDU formats (docs/terrain.md, "Reconciliation"); how many records fit a
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
-from dynfx.dis import CreateModify, Deletion, SequenceRecord
+import numpy as np
+
+from dynfx.dis import CreateModify, Deletion, PduType, SequenceRecord
+from dynfx.dis.batch import RecordArrays, encode_records
+from dynfx.dis.destructible import COUNT_PAD, RECORD_SIZE
 from dynfx.dis.seq import wire
 from dynfx.terrain.matrix import HostKey, Record, tombstone
 
@@ -110,3 +115,66 @@ def overlapping_pages(chain: Sequence[Record], per_page: int) -> list[list[Recor
 
 def heads_entries(heads: Sequence[tuple[HostKey, int]]) -> list[SequenceRecord]:
     return [SequenceRecord(k[0], k[1], wire(h)) for k, h in heads]
+
+
+#: the record fields of the batch codec's arrays, integers and floats (in the wire's order)
+INT_FIELDS = ("site", "host", "number", "object_id", "object_type", "object_material", "appearance")
+FLOAT_FIELDS = (("location", 3), ("orientation", 3), ("height", 2), ("length", 2), ("width", 2))
+
+
+def record_arrays(records: Sequence[Record]) -> RecordArrays:
+    """Matrix records as the batch codec's arrays (their Create/Modify fields, 16-bit numbers)."""
+    ints = np.array(
+        [(r.owner[0], r.owner[1], wire(r.seq), r.object_id, r.object_type, r.object_material,
+          r.appearance) for r in records],
+        dtype=np.int64,
+    ).reshape(-1, len(INT_FIELDS))  # fmt: skip
+    floats = np.array(
+        [(*r.location, *r.orientation, *r.height, *r.length, *r.width) for r in records],
+        dtype=np.float64,
+    ).reshape(-1, 12)
+    out = RecordArrays.empty(len(records))
+    for k, name in enumerate(INT_FIELDS):
+        out.records[name] = ints[:, k]
+    at = 0
+    for name, width in FLOAT_FIELDS:
+        out.records[name] = floats[:, at : at + width]
+        at += width
+    return out
+
+
+def record_rows(arrays: RecordArrays) -> tuple[list[list[int]], list[list[float]]]:
+    """The records of arrays as Python rows: per record, its :data:`INT_FIELDS` and its twelve
+    floats (location, orientation, height, length, width), in two contiguous copies."""
+    r = arrays.records
+    ints = np.column_stack([r[name] for name in INT_FIELDS]).astype(np.int64)
+    floats = np.column_stack([r[name] for name, _ in FLOAT_FIELDS]).astype(np.float64)
+    return ints.tolist(), floats.tolist()
+
+
+@dataclass(frozen=True, slots=True)
+class Body:
+    """A PDU encoded but for its header (which says when it is sent)."""
+
+    pdu_type: int
+    data: bytes
+
+
+def reply_object_bodies(pages: Sequence[Sequence[Record]]) -> list[Body]:
+    """The Reply Object PDUs of :func:`overlapping_pages`' pages, their records encoded in one
+    step (a record shared by two pages is encoded once)."""
+    if not pages:
+        return []
+    chain = list(pages[0]) + [r for page in pages[1:] for r in page[1:]]
+    blob = encode_records(record_arrays(chain))
+    out, start = [], 0
+    for page in pages:
+        end = start + len(page)
+        out.append(
+            Body(
+                PduType.REPLY_OBJECT,
+                COUNT_PAD.pack(0, len(page)) + blob[start * RECORD_SIZE : end * RECORD_SIZE],
+            )
+        )
+        start = end - 1  # neighbours share one record
+    return out

@@ -8,6 +8,8 @@ apart by one of two motion models.
 - :mod:`dynfx.explosions.physical` -- the default: blast impulse by scaled distance, bonding,
   quadratic drag, gravity, ground contact and rest; fixed internal step; seeded from the detonation's
   DIS event ID, so every host shows the same fragments;
+- :mod:`dynfx.explosions.flight` -- the physical motion's step, written into the fragments' arrays
+  in place (the same bits as on fresh arrays);
 - :mod:`dynfx.explosions.batch` -- :class:`~dynfx.explosions.batch.ExplosionBatch`: many physical
   explosions stepped as one set of arrays, each bit for bit as if alone;
 - :mod:`dynfx.explosions.geometry` -- points through matrices, polygon centres and normals, ear

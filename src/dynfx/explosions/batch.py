@@ -2,8 +2,10 @@
 explosions (:mod:`dynfx.explosions.physical`) together on the global step grid.
 
 Each explosion's fragments come out bit for bit as if it had been stepped alone with
-:func:`dynfx.explosions.physical.step`: both run :func:`dynfx.explosions.physical.flight_step`,
-whose arithmetic is element-wise. Explosions on a :class:`~dynfx.explosions.physical.Terrain`
+:func:`dynfx.explosions.physical.step`: both run :func:`dynfx.explosions.flight.step_fragments`,
+whose arithmetic is element-wise. The batch's arrays are stepped in place: a run of moving
+fragments as views, scattered ones gathered into reused work arrays (while every fragment
+flies, no array of their size is allocated per step). Explosions on a :class:`~dynfx.explosions.physical.Terrain`
 keep it: each fragment carries its explosion's level frame, and fragments over different ground
 (a plane, or another height field) are stepped in separate calls of the same kernel.
 """
@@ -15,12 +17,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from dynfx.explosions.flight import FlightWork, TerrainView, contiguous, step_fragments
 from dynfx.explosions.physical import (
     FragmentState,
     PhysicalParams,
-    TerrainView,
     advance,
-    flight_step,
     step,
     step_index,
 )
@@ -63,6 +64,7 @@ class ExplosionBatch:
         self.fields: list[HeightField] = []
         self.field_of = np.zeros(0, dtype=np.int64)
         self.frames = np.zeros((5, 0))
+        self._work = FlightWork()
 
     def __len__(self) -> int:
         return len(self._meta)
@@ -95,12 +97,16 @@ class ExplosionBatch:
         self._slices.append(slice(n0, n0 + len(state.centres)))
         self._meta.append(state)
         cat = np.concatenate
-        self.centres = cat([self.centres, state.centres])
-        self.velocities = cat([self.velocities, state.velocities])
-        self.spins = cat([self.spins, state.spins])
-        self.spin_steps = cat([self.spin_steps, state.spin_steps])
-        self.orientations = cat([self.orientations, state.orientations])
-        self.normals = cat([self.normals, state.normals])
+
+        def columns(a: F64, b: F64) -> F64:  # each column contiguous: the step's order
+            return np.asfortranarray(cat([a, b]))
+
+        self.centres = columns(self.centres, state.centres)
+        self.velocities = columns(self.velocities, state.velocities)
+        self.spins = columns(self.spins, state.spins)
+        self.spin_steps = columns(self.spin_steps, state.spin_steps)
+        self.orientations = columns(self.orientations, state.orientations)
+        self.normals = columns(self.normals, state.normals)
         self.resting = cat([self.resting, state.resting])
         self.free = cat([self.free, state.free])
         m = len(state.centres)
@@ -125,41 +131,47 @@ class ExplosionBatch:
         self.advance_steps(step_index(t, self.params.step_hz) - self.global_step)
 
     def advance_steps(self, steps: int) -> None:
+        """Take ``steps`` internal steps, every fragment's arrays written in place."""
         for _ in range(max(0, steps)):
             assert self.global_step is not None
             g = self.global_step + 1
-            idx = np.flatnonzero(~self.resting & (self.start < g))
-            if idx.size and not self.fields:
-                self._step(idx, g, self.ground[idx])
-            elif idx.size:
-                which = self.field_of[idx]
-                for k in np.unique(which):
-                    sub = idx[which == k]
-                    if k < 0:
-                        self._step(sub, g, self.ground[sub])
-                    else:
-                        ox, oy, oz, c, s = self.frames[:, sub]
-                        self._step(sub, g, TerrainView(self.fields[int(k)], ox, oy, oz, c, s))
+            sel = self._moving(g)
+            if isinstance(sel, slice) or sel.size:
+                if not self.fields:
+                    self._step(sel, g, self.ground[sel])
+                else:
+                    self._step_on_fields(sel, g)
             self.global_step = g
 
-    def _step(self, idx: NDArray[np.intp], g: int, ground: F64 | TerrainView) -> None:
-        """One internal step (to global step ``g``) of the moving fragments ``idx``."""
+    def _moving(self, g: int) -> slice | NDArray[np.intp]:
+        """The fragments that move in the step to global step ``g``: started and not at rest
+        (a slice when they are one run, as when every fragment flies)."""
+        if len(self.start) and int(self.start.max()) < g and not self.resting.any():
+            return slice(0, len(self.start))
+        return contiguous(np.flatnonzero(~self.resting & (self.start < g)))
+
+    def _step_on_fields(self, sel: slice | NDArray[np.intp], g: int) -> None:
+        """The moving fragments ``sel``, grouped by their ground (the plane, or a height field)."""
+        idx = np.arange(len(self.start))[sel] if isinstance(sel, slice) else sel
+        which = self.field_of[idx]
+        for k in np.unique(which):
+            sub = idx[which == k]
+            if k < 0:
+                self._step(contiguous(sub), g, self.ground[sub])
+            else:
+                ox, oy, oz, c, s = self.frames[:, sub]
+                view = TerrainView(self.fields[int(k)], ox, oy, oz, c, s)
+                self._step(contiguous(sub), g, view)
+
+    def _step(self, sel: slice | NDArray[np.intp], g: int, ground: F64 | TerrainView) -> None:
+        """One internal step (to global step ``g``) of the moving fragments ``sel``."""
         p = self.params
-        expired = (g - self.start[idx]) >= p.lifetime * p.step_hz
-        x, v, w, dq, q, stop = flight_step(
-            p,
-            self.centres[idx],
-            self.velocities[idx],
-            self.spins[idx],
-            self.spin_steps[idx],
-            self.orientations[idx],
-            self.normals[idx],
-            ground,
-            expired,
-        )
-        self.centres[idx], self.velocities[idx], self.spins[idx] = x, v, w
-        self.spin_steps[idx], self.orientations[idx] = dq, q
-        self.resting[idx] = stop
+        lifetime = p.lifetime * p.step_hz
+        start = self.start[sel]
+        expired: NDArray[np.bool_] | bool = False
+        if g - int(start.min()) >= lifetime:  # someone's lifetime ends: who
+            expired = (g - start) >= lifetime
+        step_fragments(p, self, sel, ground, expired, self._work)
 
     def state(self, handle: int) -> FragmentState:
         """One explosion's state now (copies)."""

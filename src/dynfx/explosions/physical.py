@@ -27,6 +27,10 @@ Determinism: the step is fixed (``step_hz``), so any frame rate sees the same st
 simulation time; random choices come from SplitMix64 seeded from the detonation's DIS event ID; the
 per-step arithmetic is element-wise IEEE-754 (+, -, *, /, sqrt) -- angles use ``math`` on scalars
 or Taylor series (see :mod:`dynfx.explosions.pose`) -- so every host gets the same bits.
+
+The step's kernel is :mod:`dynfx.explosions.flight`: :func:`advance_to` copies a state's arrays
+once and steps them in place (the state given stays as it was; while every fragment flies, no
+array of their size is allocated per step), and :func:`step` is one such step.
 """
 
 from __future__ import annotations
@@ -38,17 +42,22 @@ from dataclasses import field as _field
 import numpy as np
 from numpy.typing import NDArray
 
+from dynfx.explosions.flight import (
+    FlightWork,
+    TerrainView,
+    contiguous,
+    flight_step,
+    step_fragments,
+)
 from dynfx.explosions.form import ExplodableForm
 from dynfx.explosions.geometry import corner_mean
 from dynfx.explosions.pose import (
-    align,
     all_vertices,
     dot3,
     identity,
     normalise3,
     perpendicular,
     qmul,
-    qnormalise,
     rotate,
     small_rotation,
 )
@@ -97,7 +106,8 @@ def uniforms(seed: int, n: int, k: int) -> F64:
         z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
         z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
         z = z ^ (z >> np.uint64(31))
-    return ((z >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)).reshape(n, k)
+    out: F64 = ((z >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)).reshape(n, k)
+    return out
 
 
 @dataclass(frozen=True)
@@ -128,65 +138,6 @@ class PhysicalParams:
             raise ValueError(f"step_hz must be at least 1, got {self.step_hz}")
         if self.charge_kg <= 0 or self.areal_density <= 0:
             raise ValueError("charge_kg and areal_density must be positive")
-
-
-@dataclass(frozen=True)
-class TerrainView:
-    """A height field seen from level frames, one for all fragments or one per fragment:
-    origins ``(ox, oy, oz)`` (terrain ENU metres) and headings as ``c = cos``, ``s = sin``
-    (scalars, or (m,) arrays aligned with the fragments). A frame point ``(x, y)`` is the
-    terrain point ``(ox + c x - s y, oy + s x + c y)``.
-
-    What :func:`flight_step` takes as its ``ground``; element-wise IEEE-754 arithmetic and the
-    field's bilinear heights, so a fragment gets the same bits whichever others share the view.
-    """
-
-    field: HeightField
-    ox: F64 | float
-    oy: F64 | float
-    oz: F64 | float
-    c: F64 | float
-    s: F64 | float
-
-    def take(self, sel: Index) -> TerrainView:
-        """The view of the fragments ``sel`` (indices into the arrays; scalars stay)."""
-
-        def pick(a: F64 | float) -> F64 | float:
-            return a[sel] if isinstance(a, np.ndarray) else a
-
-        return TerrainView(
-            self.field, pick(self.ox), pick(self.oy), pick(self.oz), pick(self.c), pick(self.s)
-        )
-
-    def _world(self, x: F64, y: F64) -> tuple[F64, F64]:
-        return self.ox + self.c * x - self.s * y, self.oy + self.s * x + self.c * y
-
-    def height(self, x: F64, y: F64) -> F64:
-        """The ground's height (frame metres) under frame points ``x, y``."""
-        wx, wy = self._world(x, y)
-        out: F64 = self.field.height(wx, wy) - self.oz
-        return out
-
-    def normal(self, x: F64, y: F64) -> F64:
-        """(m, 3) unit ground normals (frame axes) under frame points ``x, y``: central
-        differences of the heights, as :meth:`HeightField.normal`; level ground gives
-        ``(+-0, +-0, 1)`` exactly."""
-        wx, wy = self._world(x, y)
-        f = self.field
-        e = 0.5 * min(f.fine, f.cell)
-        k = len(wx)
-        z = f.height(  # the four neighbours in one call
-            np.concatenate([wx + e, wx - e, wx, wx]), np.concatenate([wy, wy, wy + e, wy - e])
-        )
-        gx = (z[:k] - z[k : 2 * k]) / (2.0 * e)
-        gy = (z[2 * k : 3 * k] - z[3 * k :]) / (2.0 * e)
-        length = np.sqrt(gx * gx + gy * gy + 1.0)
-        nx, ny = -gx / length, -gy / length
-        n = np.empty((len(wx), 3))
-        n[:, 0] = self.c * nx + self.s * ny
-        n[:, 1] = self.c * ny - self.s * nx
-        n[:, 2] = 1.0 / length
-        return n
 
 
 @dataclass(frozen=True)
@@ -392,203 +343,72 @@ def _radii(form: ExplodableForm) -> F64:
     return np.maximum(r, 1e-3)
 
 
-def flight_step(
-    p: PhysicalParams,
-    x: F64,
-    v: F64,
-    spins: F64,
-    spin_steps: F64,
-    q: F64,
-    normals: F64,
-    ground: F64 | float | TerrainView,
-    expired: B | bool,
-) -> tuple[F64, F64, F64, F64, F64, B]:
-    """One internal step ``1 / step_hz`` of fragments in flight: drag, gravity, tumbling, ground
-    contact and coming to rest.
+class _Flight:
+    """One explosion's arrays being stepped: copies of a state's, written in place step after
+    step (the state they came from stays as it was)."""
 
-    The kernel of :func:`step` and of :class:`dynfx.explosions.batch.ExplosionBatch`; callers pass
-    the arrays of the moving fragments only, gathered from one explosion or from many.
+    def __init__(self, state: FragmentState) -> None:
+        self.state = state
+        self.step = state.step
+        # each column contiguous (Fortran order): the step works column by column
+        self.centres = np.array(state.centres, order="F")
+        self.velocities = np.array(state.velocities, order="F")
+        self.spins = np.array(state.spins, order="F")
+        self.spin_steps = np.array(state.spin_steps, order="F")
+        self.orientations = np.array(state.orientations, order="F")
+        self.normals = state.normals
+        self.resting = np.array(state.resting)
+        self.work = FlightWork()
 
-    Parameters
-    ----------
-    p : the motion constants
-    x, v : (m, 3) centres and velocities
-    spins : (m, 3) spins in rad/s
-    spin_steps : (m, 4) the per-step rotation quaternions belonging to ``spins``
-    q : (m, 4) orientations from the rest pose
-    normals : (m, 3) rest normals (to lie a fragment flat when it stops)
-    ground : the ground height, one for all or (m,) per fragment; or a :class:`TerrainView`
-        of the fragments: the height under each where it is after the step, and the normal
-        it bounces about and lies down on
-    expired : whether the lifetime ends with this step, one for all or (m,) per fragment; an
-        expired fragment lies down on the ground below where it is
-
-    Returns
-    -------
-    The new centres, velocities, spins, spin steps and orientations, and ``stop`` (m,): which
-    fragments came to rest in this step. The arguments are left unchanged (what is written in
-    place is a fresh array), so state arrays may be passed as they are. Element-wise IEEE-754
-    arithmetic only, so each fragment gets the same bits whichever fragments it is stepped with.
-    """
-    h = 1.0 / p.step_hz
-    drag = p.air_density * p.drag_coefficient / (2.0 * p.areal_density)
-    speed = np.sqrt(dot3(v, v))
-    v = v - (drag * h) * speed[:, None] * v
-    v[:, 2] -= p.gravity * h
-    x = x + v * h
-    q = qmul(spin_steps, q)
-    terrain = ground if isinstance(ground, TerrainView) else None
-    if terrain is None:
-        ground_arr = np.broadcast_to(np.asarray(ground, dtype=np.float64), (len(x),))
-    else:
-        ground_arr = terrain.height(x[:, 0], x[:, 1])
-    on_ground = x[:, 2] < ground_arr
-    stop = np.zeros(len(x), dtype=bool)
-    up = None if terrain is None else np.empty((len(x), 3))  # ground normals where needed
-    if on_ground.any():
-        g = on_ground
-        x[g, 2] = ground_arr[g]
-        if terrain is None:
-            vz = v[g, 2]
-            v[g, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
-            v[g, 0:2] *= 1.0 - p.ground_friction
-        else:
-            assert up is not None
-            gi = np.flatnonzero(g)
-            up[gi] = terrain.take(gi).normal(x[gi, 0], x[gi, 1])
-            v[gi] = _bounce(p, v[gi], up[gi])
-        spins = spins.copy()
-        spins[g] *= 0.5
-        spin_steps = spin_steps.copy()
-        spin_steps[g] = small_rotation(spins[g] * (0.5 * h))
-        vg = v[g]
-        stop[g] = np.sqrt(dot3(vg, vg)) < p.rest_speed
-    stop |= np.broadcast_to(np.asarray(expired), (len(x),))  # the end: all is rubble
-    if stop.any():
-        if terrain is None:
-            q[stop] = _lie_flat(q[stop], normals[stop])
-        else:
-            assert up is not None
-            ni = np.flatnonzero(stop & ~on_ground)  # expired in the air: the ground below
-            if ni.size:
-                up[ni] = terrain.take(ni).normal(x[ni, 0], x[ni, 1])
-            si = np.flatnonzero(stop)
-            q[si] = _lie_flat(q[si], normals[si], up[si])
-        x[stop, 2] = ground_arr[stop] + p.rest_height
-        v[stop] = 0.0
-        spins = spins.copy()
-        spins[stop] = 0.0
-        spin_steps = spin_steps.copy()
-        spin_steps[stop] = identity(int(stop.sum()))
-    return x, v, spins, spin_steps, qnormalise(q), stop
+    def run(self, p: PhysicalParams, target: int) -> FragmentState:
+        """Step to ``target`` steps since the detonation; the state there."""
+        n, ground = len(self.resting), self.state.ground
+        while self.step < target:
+            sel: slice | NDArray[np.intp] = slice(0, n)  # all in flight: nothing to gather
+            if self.resting.any():
+                sel = contiguous(np.flatnonzero(~self.resting))
+            if not isinstance(sel, slice) and sel.size == 0:  # settled: nothing moves any more
+                self.step = target
+                break
+            expired = self.step + 1 >= p.lifetime * p.step_hz
+            step_fragments(p, self, sel, ground, expired, self.work)
+            self.step += 1
+        return replace(
+            self.state,
+            step=self.step,
+            centres=self.centres,
+            velocities=self.velocities,
+            spins=self.spins,
+            spin_steps=self.spin_steps,
+            orientations=self.orientations,
+            resting=self.resting,
+        )
 
 
-def _level(n: F64) -> B:
-    """Which normals are straight up: where the plane's arithmetic applies as it is."""
-    out: B = (n[:, 0] == 0.0) & (n[:, 1] == 0.0)
-    return out
-
-
-def _bounce(p: PhysicalParams, v: F64, n: F64) -> F64:
-    """Velocities ``v`` (k, 3) after a ground contact on ground of normals ``n``: the share
-    along the normal reflected with ``restitution`` when it goes into the ground, the share
-    along the ground losing ``ground_friction``; on level ground the plane's very bits."""
-    keep = 1.0 - p.ground_friction
-    vz = v[:, 2]
-    plane = v * keep
-    plane[:, 2] = np.where(vz < 0.0, -p.restitution * vz, vz)
-    vn = dot3(v, n)
-    out = (v - vn[:, None] * n) * keep
-    out += np.where(vn < 0.0, -p.restitution * vn, vn)[:, None] * n
-    result: F64 = np.where(_level(n)[:, None], plane, out)
-    return result
+def _run(params: PhysicalParams, state: FragmentState, target: int) -> FragmentState:
+    """``state`` stepped to ``target`` steps since its detonation (a settled one shares its
+    arrays: nothing in them changes)."""
+    if state.step >= target:
+        return state
+    if state.settled:
+        return replace(state, step=target)
+    return _Flight(state).run(params, target)
 
 
 def step(params: PhysicalParams, state: FragmentState) -> FragmentState:
     """Advance by one internal step ``1 / step_hz`` (pure: returns a new state)."""
-    p = params
-    idx = np.flatnonzero(~state.resting)
-    if idx.size == 0:
-        return replace(state, step=state.step + 1)
-    expired = state.step + 1 >= p.lifetime * p.step_hz
-    ground = state.ground
-    if idx.size == len(state.resting):  # all in flight: no gathering and scattering
-        x, v, w, dq, q, stop = flight_step(
-            p,
-            state.centres,
-            state.velocities,
-            state.spins,
-            state.spin_steps,
-            state.orientations,
-            state.normals,
-            ground,
-            expired,
-        )
-        return replace(
-            state,
-            step=state.step + 1,
-            centres=x,
-            velocities=v,
-            spins=w,
-            spin_steps=dq,
-            orientations=q,
-            resting=stop,
-        )
-    x, v, w, dq, q, stop = flight_step(
-        p,
-        state.centres[idx],
-        state.velocities[idx],
-        state.spins[idx],
-        state.spin_steps[idx],
-        state.orientations[idx],
-        state.normals[idx],
-        ground,
-        expired,
-    )
-    centres, velocities = state.centres.copy(), state.velocities.copy()
-    spins, spin_steps = state.spins.copy(), state.spin_steps.copy()
-    orientations, resting = state.orientations.copy(), state.resting.copy()
-    centres[idx], velocities[idx], spins[idx], spin_steps[idx] = x, v, w, dq
-    orientations[idx], resting[idx] = q, stop
-    return replace(
-        state,
-        step=state.step + 1,
-        centres=centres,
-        velocities=velocities,
-        spins=spins,
-        spin_steps=spin_steps,
-        orientations=orientations,
-        resting=resting,
-    )
-
-
-def _lie_flat(q: F64, rest_normals: F64, up: F64 | None = None) -> F64:
-    """Turn each fragment the shortest way so its face lies on the ground (normal to +z or -z;
-    to the ground normals ``up``, or against them, where those are given and not level)."""
-    n = rotate(q, rest_normals)
-    target = np.zeros_like(n)
-    target[:, 2] = np.where(n[:, 2] < 0.0, -1.0, 1.0)
-    if up is not None:
-        sloped = ~_level(up)
-        if sloped.any():
-            u = up[sloped]
-            side = np.where(dot3(n[sloped], u) < 0.0, -1.0, 1.0)
-            target[sloped] = u * side[:, None]
-    return qmul(align(n, target), q)
+    return _run(params, state, state.step + 1)
 
 
 def advance_to(params: PhysicalParams, state: FragmentState, t: float) -> FragmentState:
-    """Take every internal step due by simulation time ``t`` (none when ``t`` is not later)."""
-    target = step_index(t, params.step_hz) - state.start_step
-    while state.step < target:
-        state = step(params, state)
-    return state
+    """Take every internal step due by simulation time ``t`` (none when ``t`` is not later);
+    the arrays are copied once and stepped in place (``state`` stays as it is)."""
+    return _run(params, state, step_index(t, params.step_hz) - state.start_step)
 
 
 def advance(params: PhysicalParams, state: FragmentState, steps: int) -> FragmentState:
-    for _ in range(max(0, steps)):
-        state = step(params, state)
-    return state
+    """Take ``steps`` internal steps (copied once, stepped in place)."""
+    return _run(params, state, state.step + max(0, steps))
 
 
 def rubble(state: FragmentState) -> tuple[F64, float]:

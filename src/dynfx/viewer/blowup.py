@@ -155,6 +155,8 @@ class BlowupTool(Tool):
             self.rig.enable_shadows(
                 self.scene, (float(centre[0]), float(centre[1]), float(centre[2])), extent
             )
+            for t in self.targets:  # the fragments' own shader: the sun's light shadowed
+                t.node.set_shadows(True)
         low = None
         if self.effects_resolution < 1.0:
             from dynfx.viewer.puffs import LowResolutionPass

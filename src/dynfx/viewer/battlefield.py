@@ -203,7 +203,7 @@ class BattlefieldTool(Tool):
         from panda3d.core import AmbientLight, DirectionalLight
 
         from dynfx.viewer.atmosphere import StratusNode, apply_atmosphere
-        from dynfx.viewer.puffs import PuffField
+        from dynfx.viewer.puffs import PuffField, load_puff_texture
 
         self.app = app
         app.base.camLens.setNearFar(1.0, 60_000.0)
@@ -223,7 +223,11 @@ class BattlefieldTool(Tool):
         self._ground(app)
         self._targets(app)
         self.puffs = PuffField(
-            app.render, self.layout.total_puffs, form=self.design.form, camera=app.camera
+            app.render,
+            self.layout.total_puffs,
+            texture=load_puff_texture(blend_levels=False),
+            form=self.design.form,
+            camera=app.camera,
         )
         # one sun: the clouds and the sky's disc take the terrain's and the models' sun
         from dynfx.viewer.sky import SkyNode
@@ -404,14 +408,26 @@ class BattlefieldTool(Tool):
         if self.mode == "free":
             self.eye.apply(app.camera)
         self._apply_atmosphere(app, self.atmosphere, float(cam_pos.z))
-        p = self.cloud_puffs
-        p.centres(self.clouds.position, out=self._centers)
-        self.puffs.update(self._centers, self.sizes, shades=p.shades, normals=p.normals)
+        self._sync_clouds()
         self.terrain.update()
         self._sync_craters()
         self._sync_missiles()
         self._sync_explosions()
         self._sync_effects()
+
+    def _sync_clouds(self) -> None:
+        """The clouds' puffs in the instance buffer, each puff far to near, those out of view
+        left out. Per puff, not per cloud (:meth:`~dynfx.viewer.puffs.PuffField.update_clouds`
+        keeps a cloud's puffs in design order): this sky's clouds are natural ones, each puff
+        lit by its place in the cloud, whose dark far puffs would show through the lit near ones
+        when drawn after them; 1500 puffs sort in a fraction of a millisecond."""
+        from dynfx.viewer.puffs import view_planes
+
+        base = self.app.base
+        p = self.cloud_puffs
+        p.centres(self.clouds.position, out=self._centers)
+        view = view_planes(base.cam, base.camLens, self.app.render)
+        self.puffs.update(self._centers, self.sizes, shades=p.shades, normals=p.normals, view=view)
 
     def _sync_craters(self) -> None:
         from panda3d.core import NodePath

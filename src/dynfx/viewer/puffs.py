@@ -188,12 +188,17 @@ void main() {
 """
 
 
-def load_puff_texture(path: Path | None = None, mipmaps: bool = True) -> Any:
+def load_puff_texture(
+    path: Path | None = None, mipmaps: bool = True, blend_levels: bool = True
+) -> Any:
     """The committed generated puff texture (clamped), as a Panda3D Texture.
 
     ``mipmaps=True`` filters trilinearly, which keeps far, small puffs from shimmering; a view of
     near puffs (the Cloud Modeler's) looks the same with plain bilinear filtering, which costs
-    about 30 % less time per frame on the fill-bound software renderer.
+    about 30 % less time per frame on the fill-bound software renderer. ``blend_levels=False``
+    (with mipmaps) samples bilinearly in the nearer mipmap level instead of blending two: half
+    the texel fetches. A sprite faces the eye, so all its pixels take one level; on this soft
+    texture the battlefield's picture differs by at most 3 grey levels on a dozen pixels.
     """
     from panda3d.core import Filename, SamplerState, Texture
 
@@ -203,7 +208,12 @@ def load_puff_texture(path: Path | None = None, mipmaps: bool = True) -> Any:
         raise FileNotFoundError(p)
     tex.setWrapU(SamplerState.WM_clamp)
     tex.setWrapV(SamplerState.WM_clamp)
-    tex.setMinfilter(SamplerState.FT_linear_mipmap_linear if mipmaps else SamplerState.FT_linear)
+    if not mipmaps:
+        tex.setMinfilter(SamplerState.FT_linear)
+    elif blend_levels:
+        tex.setMinfilter(SamplerState.FT_linear_mipmap_linear)
+    else:
+        tex.setMinfilter(SamplerState.FT_linear_mipmap_nearest)
     tex.setMagfilter(SamplerState.FT_linear)
     return tex
 
@@ -242,6 +252,40 @@ def _rgb(v: tuple[float, float, float]) -> Any:
     return LVecBase3f(*map(float, v))
 
 
+def view_planes(camera: Any, lens: Any, space: Any) -> npt.NDArray[np.float64]:
+    """The planes bounding what ``camera`` (a NodePath) sees through its perspective ``lens``,
+    in the coordinate space of the NodePath ``space``: ``(5, 4)`` rows ``(n, d)``, a point ``p``
+    on the seen side of all when ``n . p + d >= 0``. Left, right, bottom, top, and the plane
+    through the eye facing forward (what is behind the eye is not seen)."""
+    h, v = (np.radians(float(a)) / 2.0 for a in lens.getFov())
+    ch, sh, cv, sv = np.cos(h), np.sin(h), np.cos(v), np.sin(v)
+    # the camera's own frame: x right, y forward, z up; each normal points into the view
+    local = np.array(
+        [[ch, sh, 0.0], [-ch, sh, 0.0], [0.0, sv, cv], [0.0, sv, -cv], [0.0, 1.0, 0.0]]
+    )
+    m = camera.getMat(space)  # row vectors: a direction d in the camera is d @ m[:3, :3]
+    axes = np.array([[m.getCell(r, c) for c in range(3)] for r in range(3)], dtype=np.float64)
+    normals = local @ axes
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    p = camera.getPos(space)
+    eye = np.array([p.x, p.y, p.z], dtype=np.float64)
+    out: npt.NDArray[np.float64] = np.concatenate([normals, -(normals @ eye)[:, None]], axis=1)
+    return out
+
+
+def in_view(
+    centres: npt.ArrayLike, radii: npt.ArrayLike, view: npt.ArrayLike
+) -> npt.NDArray[np.bool_]:
+    """``(n,)`` which spheres of ``radii (n,)`` (or one radius) about ``centres (n, 3)`` reach
+    into the ``view`` planes (:func:`view_planes`): those not wholly behind any of them."""
+    c = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    r = np.broadcast_to(np.asarray(radii, dtype=np.float64), (c.shape[0],))
+    planes = np.asarray(view, dtype=np.float64).reshape(-1, 4)
+    side = c @ planes[:, :3].T + planes[:, 3]
+    out: npt.NDArray[np.bool_] = np.all(side >= -r[:, None], axis=1)
+    return out
+
+
 class PuffField:
     """Draws up to any number of puffs with one instanced draw call, sorted back to front.
 
@@ -270,6 +314,8 @@ class PuffField:
             raise ValueError(f"form must be one of {FORMS}, got {form!r}")
         self.form = form
         self.geometry = sprite_puff() if form == "sprite" else classic_puff()
+        # how far the geometry reaches from a puff's centre, in radii
+        self._extent = float(np.max(np.linalg.norm(self.geometry.vertices, axis=1)))
         self.nodepath = parent.attachNewNode(make_geom(self.geometry, f"puffs-{form}"))
         self.nodepath.node().setBounds(OmniBoundingVolume())
         self.nodepath.node().setFinal(True)
@@ -366,6 +412,7 @@ class PuffField:
         eye: npt.ArrayLike | None = None,
         shades: npt.ArrayLike | None = None,
         normals: npt.ArrayLike | None = None,
+        view: npt.ArrayLike | None = None,
     ) -> None:
         """Draw puffs at ``centers`` (n, 3) with radii ``sizes`` (n,) this frame, far ones first.
 
@@ -375,7 +422,10 @@ class PuffField:
         thesis's lighting; :meth:`~dynfx.clouds.cloudfile.CloudDesign.puff_normals`), light a
         natural cloud as one body: the puffs on its sunny side bright, those on the far side and
         the base dimmed whole, texture included (:func:`dynfx.clouds.puff.shade` is the
-        reference). Both stay on the GPU's side: one buffer fetch per vertex.
+        reference). Both stay on the GPU's side: one buffer fetch per vertex. ``view``, the
+        planes of what the eye sees (:func:`view_planes`), leaves out the puffs wholly outside
+        it: they would cost the renderer their vertices and draw no pixel (:attr:`order` lists
+        the puffs drawn).
         """
         c = np.asarray(centers, dtype=np.float32).reshape(-1, 3)
         s = np.broadcast_to(np.asarray(sizes, dtype=np.float32), (c.shape[0],))
@@ -390,11 +440,13 @@ class PuffField:
             self.set_material(material or Material(), light or Light())
         e = self.eye_position() if eye is None else np.asarray(eye, dtype=np.float64)
         d2 = np.sum((c - e.astype(np.float32)) ** 2, axis=1)
-        self.order = np.argsort(-d2, kind="stable")
+        self.order = self._far_to_near(
+            d2, None if view is None else in_view(c, s * self._extent, view)
+        )
         # the nearest come last: drop those the eye is inside (the shader fades them to nothing)
-        inside = int(np.count_nonzero(d2 < (NEAR_CUT * s) ** 2))
+        inside = int(np.count_nonzero(d2[self.order] < (NEAR_CUT * s[self.order]) ** 2))
         if inside:
-            self.order = self.order[: n - inside]
+            self.order = self.order[: len(self.order) - inside]
         self.given = n
         n = len(self.order)
         data = np.empty((n, 4), dtype=np.float32)
@@ -409,6 +461,17 @@ class PuffField:
             self._light_for = None
         self.count = n
         self.nodepath.setInstanceCount(n)
+
+    @staticmethod
+    def _far_to_near(
+        d2: npt.NDArray[np.float32], seen: npt.NDArray[np.bool_] | None
+    ) -> npt.NDArray[np.intp]:
+        """The puffs far to near by their squared distances ``d2``, only the ``seen`` ones."""
+        if seen is None:
+            return np.argsort(-d2, kind="stable")
+        drawn = np.flatnonzero(seen)
+        out: npt.NDArray[np.intp] = drawn[np.argsort(-d2[drawn], kind="stable")]
+        return out
 
     def update_clouds(
         self,

@@ -124,9 +124,12 @@ DETAIL_FLAT = (1.0, 240.0, 3100.0, 0.8)
 DETAIL_TERRAIN = (0.6, 240.0, 3100.0, 0.4)
 SOIL_TINT = (1.25, 1.0, 0.7)
 
+# ``WATER`` 0: the shader of a chunk without water (most of any land, all of the flat world),
+# which skips the glint and the water test (llvmpipe runs both sides of a branch)
 _FRAG = (
     """
 #version 330
+#define WATER %(water)d
 uniform vec4 fog_color;
 uniform vec2 fog_range;
 uniform int fog_on;
@@ -144,15 +147,20 @@ out vec4 frag;
     + DETAIL_GLSL
     + """
 void main() {
+#if WATER
     vec3 albedo = v_color.a < 0.75 ? v_color.rgb : ground_albedo(v_color.rgb, v_xy);
     vec3 c = albedo * v_light;
     c += v_glint * pow(max(dot(v_normal, normalize(v_half)), 0.0), 80.0);  // water's glint
+    float land = step(0.75, v_color.a);  // no grid on the water
+#else
+    vec3 c = ground_albedo(v_color.rgb, v_xy) * v_light;
+    float land = 1.0;
+#endif
     if (grid_step > 0.0) {
         vec2 g = abs(fract(v_xy / grid_step + 0.5) - 0.5) * grid_step;  // metres to a line
         vec2 w = fwidth(v_xy);
         vec2 on = 1.0 - smoothstep(0.25 * w, 1.0 * w, g);  // about a pixel wide
         float fade = 1.0 - smoothstep(0.04, 0.12, max(w.x, w.y) / grid_step);
-        float land = step(0.75, v_color.a);  // no grid on the water
         c = mix(c, grid_color.rgb, grid_color.a * max(on.x, on.y) * fade * land);
     }
     if (fog_on == 1) {
@@ -262,10 +270,18 @@ def make_geom(arrays: ChunkArrays, name: str = "terrain") -> Any:
     return geom
 
 
-def terrain_shader() -> Any:
+def terrain_shader(water: bool = True) -> Any:
+    """The ground's shader; ``water=False``: for geometry without water (the same pixels on
+    land, fewer instructions a pixel)."""
     from panda3d.core import Shader
 
-    return Shader.make(Shader.SL_GLSL, _VERT, _FRAG)
+    return Shader.make(Shader.SL_GLSL, _VERT, _FRAG % {"water": int(water)})
+
+
+def has_water(arrays: ChunkArrays) -> bool:
+    """Whether any of ``arrays``' vertices is water (its alpha
+    :data:`~dynfx.viewer.terrain_mesh.WATER_ALPHA`)."""
+    return bool(np.any(arrays.colours[:, 3] < 1.0))
 
 
 class TerrainNode:
@@ -294,13 +310,14 @@ class TerrainNode:
         default_fog_inputs(parent.getTop())
         self.root = parent.attachNewNode("terrain")
         self.root.setShader(terrain_shader(), 1)
+        self._land_shader = terrain_shader(water=False)
         self.root.setShaderInput("grid_step", float(grid_step))
         self.root.setShaderInput("grid_color", grid_color)
         if detail is None:
             detail = DETAIL_FLAT if flat_colour is not None else DETAIL_TERRAIN
         set_detail(self.root, detail)
         self.chunks = self.root.attachNewNode("chunks")
-        self._levels: dict[ChunkKey, list[Any]] = {}
+        self._levels: dict[ChunkKey, list[Any]] = {}  # each level's NodePath
         self.triangles: dict[ChunkKey, list[int]] = {}
         for key in self.mesher.keys:
             lod = LODNode(f"chunk-{key[0]}-{key[1]}")
@@ -309,18 +326,18 @@ class TerrainNode:
             nodes = []
             for level, (far, near) in enumerate(self.mesher.switches(key)):
                 lod.addSwitch(far, near)
-                gn = GeomNode(f"level-{level}")
-                lod_np.attachNewNode(gn)
-                nodes.append(gn)
+                nodes.append(lod_np.attachNewNode(GeomNode(f"level-{level}")))
             self._levels[key] = nodes
             self.triangles[key] = [0] * len(nodes)
             for level in range(len(nodes)):
                 self._set(key, level)
         self.surround = None
         if surround:
+            arrays = self.mesher.surround(SHEET_HALF_WIDTH_M)
             node = GeomNode("surround")
-            node.addGeom(make_geom(self.mesher.surround(SHEET_HALF_WIDTH_M), "surround"))
+            node.addGeom(make_geom(arrays, "surround"))
             self.surround = self.root.attachNewNode(node)
+            self._choose_shader(self.surround, arrays)
         self.rebuilt = 0  # chunk levels re-built since the node was made
         self.last_rebuilt: list[ChunkKey] = []
         self._changes = ground.changes
@@ -329,9 +346,17 @@ class TerrainNode:
     def _set(self, key: ChunkKey, level: int) -> None:
         arrays = self.mesher.build(key, level)
         node = self._levels[key][level]
-        node.removeAllGeoms()
-        node.addGeom(make_geom(arrays, f"chunk-{key[0]}-{key[1]}-{level}"))
+        node.node().removeAllGeoms()
+        node.node().addGeom(make_geom(arrays, f"chunk-{key[0]}-{key[1]}-{level}"))
+        self._choose_shader(node, arrays)
         self.triangles[key][level] = arrays.triangle_count
+
+    def _choose_shader(self, node: Any, arrays: ChunkArrays) -> None:
+        """Geometry without water gets the land shader (fewer instructions a pixel)."""
+        if has_water(arrays):
+            node.clearShader()
+        else:
+            node.setShader(self._land_shader, 2)
 
     def update(self) -> int:
         """Re-build what changed in the ground since the last call; the number of chunks."""
@@ -389,6 +414,7 @@ __all__ = [
     "ViewGround",
     "add_sun",
     "ground_detail_texture",
+    "has_water",
     "make_geom",
     "set_detail",
     "terrain_shader",

@@ -26,7 +26,8 @@
    RegularGridInterpolator when installed), best of 3, ratio reported; (b) applying one 20 m crater
    (rx = ry = 10 m, 2.5 m deep) on a 10 km x 10 km field of 10 m cells: median / p95 milliseconds
    over 200 random places (target: median <= 1 ms), beside numpy copying the affected base window
-   and numpy computing the crater's offsets alone. "machine" gives the CPU model, cores and load.
+   and numpy computing the crater's offsets alone; (c) the memory 3,000 default craters (30,000
+   with --full) hold on the default ground. "machine" gives the CPU model, cores and load.
 
     .venv/bin/python bench/bench_terrain.py [--full] [--only SECTION[,SECTION...]]
 """
@@ -470,13 +471,16 @@ def _bilinear_reference(z: Any, x0: float, y0: float, cell: float, x: Any, y: An
     ) * v
 
 
-def heightfield(points: int, craters: int = 200, repeats: int = 3) -> dict[str, Any]:
+def heightfield(
+    points: int, craters: int = 200, repeats: int = 3, memory_craters: int = 3_000
+) -> dict[str, Any]:
     """(a) HeightField.height over ``points`` random points of a 1001 x 1001 grid (10 m cells),
     beside a plain numpy bilinear interpolation (scipy's RegularGridInterpolator too, if
     installed), best of ``repeats``; (b) one 20 m crater (rx = ry = 10 m, 2.5 m deep) applied on
     the 10 km x 10 km field: per-crater milliseconds over ``craters`` random places, beside
     copying the affected base window with numpy and computing the crater's millimetre offsets
-    alone (numpy, no tiles)."""
+    alone (numpy, no deformation blocks); (c) the memory ``memory_craters`` default craters hold
+    on the default ground (:func:`_crater_memory`)."""
     from dynfx.terrain.craters import CraterShape
     from dynfx.terrain.heightfield import HeightField
 
@@ -572,7 +576,36 @@ def heightfield(points: int, craters: int = 200, repeats: int = 3) -> dict[str, 
         "height_points_per_s_with_craters": round(points / t_q),
         "back_to_pristine": hf.digest() == HeightField(z, 0.0, 0.0, 10.0).digest(),
     }
-    return {"query": query, "crater": crater}
+    return {"query": query, "crater": crater, "memory": _crater_memory(memory_craters)}
+
+
+def _crater_memory(craters: int) -> dict[str, Any]:
+    """(c) ``craters`` default craters (4 m across, 1 m deep, as the throughput section's
+    Detonations make) at random places of the default Monterey ground (80 m cells): the memory
+    the deformation holds (tracemalloc, which numpy reports to) and the CPU time per crater."""
+    import tracemalloc
+
+    from dynfx.terrain import elevation
+    from dynfx.terrain.craters import CraterShape
+    from dynfx.terrain.frame import ORIGIN
+
+    hf = elevation.load_ground(elevation.DEFAULT_DEM, origin=ORIGIN).heightfield()
+    rng = random.Random(3)
+    shapes = [CraterShape(rng.uniform(0, 1e4), rng.uniform(0, 1e4), 2.0, 2.0, 1.0) for _ in range(craters)]  # fmt: skip
+    tracemalloc.start()
+    try:
+        t = time.process_time()
+        for n, s in enumerate(shapes):
+            hf.set_crater((1, 1, n), s)
+        cpu = time.process_time() - t
+        held, _ = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    d = hf.describe()
+    return {"cell_m": hf.cell, "fine_cell_m": hf.fine, "craters": craters,
+            "deformed_cells": d["deformed_cells"], "deformation_blocks": d.get("deformation_blocks"),
+            "megabytes_held": round(held / 1e6, 1),
+            "cpu_us_per_crater_traced": round(cpu / max(craters, 1) * 1e6, 1)}  # fmt: skip
 
 
 def main() -> int:
@@ -591,7 +624,9 @@ def main() -> int:
         "late_joiner": lambda: late_joiner(65_535 if full else 16_384),
         "late_joiner_udp": lambda: late_joiner_udp(65_535 if full else 16_384),
         "dem_load": lambda: dem_load(5 if full else 3),  # about 2 s
-        "heightfield": lambda: heightfield(10_000_000 if full else 1_000_000),  # about 3 s (CI)
+        "heightfield": lambda: heightfield(  # about 4 s (CI)
+            10_000_000 if full else 1_000_000, memory_craters=30_000 if full else 3_000
+        ),
     }
     chosen = list(sections) if args.only is None else args.only.split(",")
     unknown = [c for c in chosen if c not in sections]

@@ -314,3 +314,48 @@ def test_a_craters_tiles_hold_its_profile_at_every_fine_node_of_their_cells(cell
                 bare = HeightField(z, 0.0, 0.0, cell).fine_heights(j, i)
                 assert np.array_equal(hf.fine_heights(j, i), bare + mm * 0.001), (n, j, i)
                 assert ([j, i] in hf.tiled_cells().tolist()) == bool(mm.any())
+
+
+# -- deformation blocks ----------------------------------------------------------------------------------
+def test_a_small_crater_on_a_coarse_grid_costs_blocks_of_its_own_size() -> None:
+    """A 4 m crater on 80 m cells keeps a few blocks of the fine lattice (not a 161 x 161 tile
+    per cell); removing it frees them all."""
+    hf = HeightField.flat(0.0, 0.0, 800.0, 800.0, 80.0)
+    assert hf.k == 160
+    hf.set_crater((1, 1, 1), CraterShape(400.0, 400.0, 2.0, 2.0, 1.0))  # on a corner of 4 cells
+    d = hf.describe()
+    assert d["deformed_cells"] == 4 and 1 <= d["deformation_blocks"] <= 9
+    assert hf.tiled_cells().tolist() == [[4, 4], [4, 5], [5, 4], [5, 5]]
+    hf.set_crater((1, 1, 1), None)
+    assert hf.describe()["deformation_blocks"] == 0 and len(hf.tiled_cells()) == 0
+
+
+@pytest.mark.parametrize("cell", [80.0, 10.0, 0.7])
+def test_the_digest_of_overlapping_craters_is_the_same_in_any_order(cell: float) -> None:
+    """Craters straddling blocks and cells, added and removed in different orders, leave the
+    same blocks (levelled ones dropped), so the same digest and heights."""
+    rng = np.random.default_rng(5)
+    z = rng.normal(0.0, 2.0, (7, 8)).astype(np.float32)
+    shapes = {
+        (1, 1, n): CraterShape(*rng.uniform(0.0, 6 * cell, 2), *rng.uniform(0.4, 9.0, 2),
+                               rng.uniform(0.2, 3.0), float(rng.uniform(-3.0, 3.0)))
+        for n in range(12)
+    }  # fmt: skip
+    keys = list(shapes)
+    forward, backward = HeightField(z, 0.0, 0.0, cell), HeightField(z, 0.0, 0.0, cell)
+    for key in keys:
+        forward.set_crater(key, shapes[key])
+    for key in reversed(keys):  # with detours: each added, removed and added again
+        backward.set_crater(key, shapes[key])
+        backward.set_crater(key, None)
+        backward.set_crater(key, shapes[key])
+    assert forward.digest() == backward.digest()
+    assert forward.describe() == backward.describe()
+    x, y = rng.uniform(0.0, 7 * cell, 5000), rng.uniform(0.0, 6 * cell, 5000)
+    assert np.array_equal(forward.height(x, y), backward.height(x, y))
+    for key in keys[::2]:
+        forward.set_crater(key, None)
+    fresh = HeightField(z, 0.0, 0.0, cell)
+    for key in keys[1::2]:
+        fresh.set_crater(key, shapes[key])
+    assert forward.digest() == fresh.digest() and forward.describe() == fresh.describe()

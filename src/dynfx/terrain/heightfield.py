@@ -6,14 +6,18 @@ Two levels, so that a 4 m crater shows on an 80 m elevation grid:
 
 * the **base**: heights (float32) at the nodes of a regular grid, ``x = x0 + i * cell``,
   ``y = y0 + j * cell``; row ``j`` runs north, column ``i`` east;
-* **deformation tiles**: for each base cell under a crater, offsets in whole millimetres (int32)
-  at the nodes of a finer ``k x k`` grid over that cell (``fine = cell / k``, about 0.5 m).
+* **deformation blocks**: offsets in whole millimetres (int32) at the nodes of the global **fine
+  lattice**, ``k`` times finer than the base (``fine = cell / k``, about 0.5 m; fine node
+  ``(b, a)`` is at ``x0 + a * fine, y0 + b * fine``), kept in square blocks of :data:`BLOCK` x
+  :data:`BLOCK` nodes that exist only where a crater's box reaches: a crater costs in proportion
+  to its own area, and memory in proportion to the cratered area, whatever the base cell.
 
-The height is the bilinear base plus the bilinear offsets. Offsets are integers, so adding and
-removing craters is exact and commutative: the same set of craters gives the same bits whatever
-order they were applied in (the canonical order -- owner, then object ID -- is what a rebuild
-uses), and removing a crater restores the ground exactly. A tile whose offsets return to zero is
-freed, so the sparse form, and the :meth:`HeightField.digest`, are canonical too.
+The height is the bilinear base plus the bilinear offsets of the fine cell a point lies in (within
+its base cell). Offsets are integers, so adding and removing craters is exact and commutative: the
+same set of craters gives the same bits whatever order they were applied in (the canonical order
+-- owner, then object ID -- is what a rebuild uses), and removing a crater restores the ground
+exactly. A block whose offsets return to zero is freed, so the sparse form, and the
+:meth:`HeightField.digest` (blocks in lattice order), are canonical too.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import math
 import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
+from itertools import repeat
 from typing import Any
 
 import numpy as np
@@ -37,6 +42,8 @@ I32 = npt.NDArray[np.int32]
 
 #: the finest deformation cell wanted, metres (the fine factor k is the base cell over this)
 FINE_CELL = 0.5
+#: fine nodes along a side of a deformation block (8 m at 0.5 m: a 4 m crater's box spans 2 x 2)
+BLOCK = 16
 #: bisection steps refining a segment's hit point (2^-30 of one sampling step)
 _BISECT = 30
 
@@ -71,6 +78,11 @@ class Hits:
     points: F64
 
 
+def _empty_pool() -> I32:
+    """A pool of deformation blocks holding only slot 0, the level block."""
+    return np.zeros((1, BLOCK, BLOCK), dtype=np.int32)
+
+
 class HeightField:
     """Heights (ENU metres) over ``[x0, x0 + nx * cell] x [y0, y0 + ny * cell]``."""
 
@@ -103,9 +115,14 @@ class HeightField:
         self.ny, self.nx = base.shape[0] - 1, base.shape[1] - 1
         self.k = max(1, math.ceil(self.cell / fine_cell - 1e-9))
         self.fine = self.cell / self.k
-        self._tile_of: I32 = np.full((self.ny, self.nx), -1, dtype=np.int32)
-        self._tiles: I32 = np.zeros((0, self.k + 1, self.k + 1), dtype=np.int32)
-        self._free: list[int] = []
+        # blocks of the fine lattice: row ``key // _blocks_x``, column ``key % _blocks_x``
+        self._blocks_x = (self.nx * self.k) // BLOCK + 1
+        self._slot_of: dict[int, int] = {}  # block key -> its slot in _pool
+        self._pool: I32 = _empty_pool()  # slot 0: the level block, read where no block is
+        self._free: list[int] = []  # slots holding zeros, to reuse
+        self._key_of: list[int] = [-1]  # slot -> the key of the block it holds
+        # per base cell, how many of its (k + 1)^2 fine nodes (edges included) are not zero
+        self._nonzero: I32 = np.zeros((self.ny, self.nx), dtype=np.int32)
         self.craters: dict[CraterKey, CraterShape] = {}
         self.refused = 0  # crater changes that fell wholly outside the field
         self._dirty: Window | None = None  # cells changed since the last take_dirty()
@@ -149,33 +166,41 @@ class HeightField:
         z00, z10 = z[j, i].astype(np.float64), z[j, i + 1].astype(np.float64)
         z01, z11 = z[j + 1, i].astype(np.float64), z[j + 1, i + 1].astype(np.float64)
         out: F64 = (z00 * (1 - u) + z10 * u) * (1 - v) + (z01 * (1 - u) + z11 * u) * v
-        if len(self._tiles):
-            t = self._tile_of[j, i]
-            m = t >= 0
+        if self._slot_of:
+            m = self._nonzero[j, i] > 0
             if m.any():
-                out[m] += self._offset_in(t[m], u[m], v[m])
+                out[m] += self._offset_in(j[m], i[m], u[m], v[m])
         return out.reshape(shape)
 
     def cells_at(self, x: F64, y: F64) -> list[tuple[int, int]]:
-        """The base cell ``(i, j)`` whose tile :meth:`height` reads at each point."""
+        """The base cell ``(i, j)`` whose heights and offsets :meth:`height` reads at each point."""
         fx = np.clip((x - self.x0) / self.cell, 0.0, self.nx)
         fy = np.clip((y - self.y0) / self.cell, 0.0, self.ny)
         i = np.minimum(fx.astype(np.intp), self.nx - 1)
         j = np.minimum(fy.astype(np.intp), self.ny - 1)
         return list(zip(i.tolist(), j.tolist(), strict=True))
 
-    def _offset_in(self, t: I32, u: F64, v: F64) -> F64:
-        """Bilinear deformation (metres) at fractions ``u, v`` of tiled cells ``t``."""
+    def _offset_in(self, j: npt.NDArray[np.intp], i: npt.NDArray[np.intp], u: F64, v: F64) -> F64:
+        """Bilinear deformation (metres) at fractions ``u, v`` of base cells ``(j, i)``."""
         k = self.k
         gx, gy = u * k, v * k
         a = np.minimum(gx.astype(np.intp), k - 1)
         b = np.minimum(gy.astype(np.intp), k - 1)
         s, r = gx - a, gy - b
-        tl = self._tiles
-        o00, o10 = tl[t, b, a].astype(np.float64), tl[t, b, a + 1].astype(np.float64)
-        o01, o11 = tl[t, b + 1, a].astype(np.float64), tl[t, b + 1, a + 1].astype(np.float64)
+        col, row = i * k + a, j * k + b  # the fine cell's lower-left node in the lattice
+        n = len(col)
+        o = self._nodes(np.concatenate([row, row, row + 1, row + 1]),
+                        np.concatenate([col, col + 1, col, col + 1])).astype(np.float64)  # fmt: skip
+        o00, o10, o01, o11 = o[:n], o[n : 2 * n], o[2 * n : 3 * n], o[3 * n :]
         mm: F64 = (o00 * (1 - s) + o10 * s) * (1 - r) + (o01 * (1 - s) + o11 * s) * r
         return mm * 0.001
+
+    def _nodes(self, row: npt.NDArray[np.intp], col: npt.NDArray[np.intp]) -> I32:
+        """The offsets (mm) at fine-lattice nodes ``(row, col)``: 0 where no block is."""
+        keys = (row // BLOCK) * self._blocks_x + col // BLOCK
+        slots = np.fromiter(map(self._slot_of.get, keys.tolist(), repeat(0)), np.intp, len(keys))
+        out: I32 = self._pool[slots, row % BLOCK, col % BLOCK]
+        return out
 
     def elevation(self, x: npt.ArrayLike, y: npt.ArrayLike) -> F64:
         """Height above mean sea level (the datum) at points: below 0 is water."""
@@ -300,9 +325,11 @@ class HeightField:
             self._dirty = Window(0, 0, self.nx, self.ny)
             self.changes += 1
         self.craters.clear()
-        self._tile_of.fill(-1)
-        self._tiles = self._tiles[:0]
+        self._slot_of.clear()
+        self._pool = _empty_pool()
         self._free.clear()
+        self._key_of = [-1]
+        self._nonzero.fill(0)
 
     def crater_window(self, shape: CraterShape) -> Window | None:
         """The base cells ``shape`` can change (None: it lies wholly outside the field)."""
@@ -322,7 +349,8 @@ class HeightField:
             return None
         k, f = self.k, self.fine
         # only the fine nodes of the crater's box (one node of margin; beyond it the profile
-        # rounds to 0 mm) are computed: whole fine indices, so neighbouring tiles share the bits
+        # rounds to 0 mm) within its window's cells are computed: whole fine indices, so every
+        # crater computes a node alike
         x0, y0, x1, y1 = shape.bounds()
         a0 = max(win.i0 * k, math.floor((x0 - self.x0) / f) - 1)
         a1 = min(win.i1 * k, math.ceil((x1 - self.x0) / f) + 1)
@@ -333,47 +361,103 @@ class HeightField:
         mm = np.rint(shape.offsets(xs[None, :], ys[:, None]) * 1000.0).astype(np.int32)
         if sign < 0:
             mm = -mm
-        for j in range(win.j0, win.j1):
-            r0, r1 = max(j * k, b0), min((j + 1) * k, b1)  # the cell's rows, edges shared
-            for i in range(win.i0, win.i1):
-                c0, c1 = max(i * k, a0), min((i + 1) * k, a1)
-                part = mm[r0 - b0 : r1 - b0 + 1, c0 - a0 : c1 - a0 + 1]
-                if part.any():
-                    self._add_to_tile(j, i, r0 - j * k, c0 - i * k, part)
+        rows, cols = mm.shape
+        slots = self._block_slots(b0, a0, rows, cols, make=True)
+        lattice = self._lattice(slots)
+        r, c = b0 % BLOCK, a0 % BLOCK
+        box = lattice[r : r + rows, c : c + cols]
+        old = box.copy()
+        box += mm
+        self._store(slots, lattice)
+        self._count_nonzero(b0, a0, old, box)
         return win
 
-    def _add_to_tile(self, j: int, i: int, r: int, c: int, part: I32) -> None:
-        """Add millimetres ``part`` at fine node (r, c) of base cell (j, i)'s tile."""
-        slot = int(self._tile_of[j, i])
-        if slot < 0:  # a new tile: only on a cell's first crater
-            slot = self._new_tile()
-            self._tile_of[j, i] = slot
-        tile = self._tiles[slot]
-        here = tile[r : r + part.shape[0], c : c + part.shape[1]]
-        here += part
-        if (
-            not here.any() and not tile.any()
-        ):  # back to level: freed, so the sparse form stays canonical
-            self._tile_of[j, i] = -1
+    def _block_slots(self, b0: int, a0: int, rows: int, cols: int, make: bool) -> I32:
+        """The slots of the blocks the box of ``rows x cols`` fine nodes from node ``(b0, a0)``
+        meets, as a grid over them; where no block is, a new one if ``make``, else 0 (the level
+        block)."""
+        by0, bx0 = b0 // BLOCK, a0 // BLOCK
+        nby, nbx = (b0 + rows - 1) // BLOCK - by0 + 1, (a0 + cols - 1) // BLOCK - bx0 + 1
+        slot_of, grid = self._slot_of, []
+        for y in range(nby):
+            key0 = (by0 + y) * self._blocks_x + bx0
+            row = [slot_of.get(key0 + x, 0) for x in range(nbx)]
+            for x in range(nbx) if make else ():
+                if not row[x]:  # a new block: the first crater reaching it
+                    row[x] = slot_of[key0 + x] = self._new_block(key0 + x)
+            grid.append(row)
+        return np.array(grid, dtype=np.int32)
+
+    def _lattice(self, slots: I32) -> I32:
+        """The offsets of a grid of blocks, as one array of the fine lattice (a copy)."""
+        nby, nbx = slots.shape
+        out: I32 = self._pool[slots].transpose(0, 2, 1, 3).reshape(nby * BLOCK, nbx * BLOCK)
+        return out
+
+    def _store(self, slots: I32, lattice: I32) -> None:
+        """Write back the offsets ``lattice`` of the grid of blocks ``slots``, freeing the blocks
+        that went back to level (so the sparse form stays canonical)."""
+        nby, nbx = slots.shape
+        blocks = lattice.reshape(nby, BLOCK, nbx, BLOCK)
+        self._pool[slots] = blocks.transpose(0, 2, 1, 3)
+        level = ~blocks.any(axis=(1, 3))
+        for slot in slots[level].tolist():
+            del self._slot_of[self._key_of[slot]]
             self._free.append(slot)
 
-    def _new_tile(self) -> int:
+    def _count_nonzero(self, b0: int, a0: int, old: I32, new: I32) -> None:
+        """Keep each base cell's count of nonzero fine nodes as the box of offsets from node
+        ``(b0, a0)`` goes from ``old`` to ``new``: a cell's nodes are its rows ``j k .. (j + 1)
+        k`` and columns ``i k .. (i + 1) k``, edges shared with its neighbours."""
+        k = self.k
+        rows, cols = new.shape
+        j, i = b0 // k, a0 // k
+        if b0 > j * k and a0 > i * k and b0 + rows <= (j + 1) * k and a0 + cols <= (i + 1) * k:
+            # inside one cell, off its edges (a crater smaller than a cell, most often)
+            self._nonzero[j, i] += np.count_nonzero(new) - np.count_nonzero(old)
+            return
+        change = (new != 0).astype(np.int32) - (old != 0)
+        total = np.zeros((rows + 1, cols + 1), dtype=np.int32)  # sums of change[:r, :c]
+        np.cumsum(np.cumsum(change, axis=0), axis=1, out=total[1:, 1:])
+        j0, j1 = max(0, -(-b0 // k) - 1), min(self.ny, (b0 + rows - 1) // k + 1)
+        i0, i1 = max(0, -(-a0 // k) - 1), min(self.nx, (a0 + cols - 1) // k + 1)
+        lo = [min(max(j * k - b0, 0), rows) for j in range(j0, j1)]
+        hi = [min(max((j + 1) * k + 1 - b0, 0), rows) for j in range(j0, j1)]
+        left = [min(max(i * k - a0, 0), cols) for i in range(i0, i1)]
+        right = [min(max((i + 1) * k + 1 - a0, 0), cols) for i in range(i0, i1)]
+        below, above = total[lo], total[hi]
+        in_cell = above[:, right] - below[:, right] - above[:, left] + below[:, left]
+        self._nonzero[j0:j1, i0:i1] += in_cell
+
+    def _new_block(self, key: int) -> int:
+        """A slot, holding zeros, for the block ``key``."""
         if not self._free:  # grow by doubling; the new slots are free, lowest first
-            n = len(self._tiles)
-            size = max(8, 2 * n)
+            n = len(self._pool)
+            size = max(64, 2 * n)
             try:  # in place (realloc moves the pages of a large array instead of copying them)
-                self._tiles.resize((size, self.k + 1, self.k + 1), refcheck=True)
+                self._pool.resize((size, BLOCK, BLOCK), refcheck=True)
             except ValueError:  # a view, or referenced elsewhere: copy
-                grown = np.zeros((size, self.k + 1, self.k + 1), dtype=np.int32)
-                grown[:n] = self._tiles
-                self._tiles = grown
+                grown = np.zeros((size, BLOCK, BLOCK), dtype=np.int32)
+                grown[:n] = self._pool
+                self._pool = grown
             self._free.extend(range(size - 1, n - 1, -1))
-        return self._free.pop()
+            self._key_of.extend([-1] * (size - n))
+        slot = self._free.pop()
+        self._key_of[slot] = key
+        return slot
+
+    def _gather(self, b0: int, a0: int, rows: int, cols: int) -> I32:
+        """The offsets (mm) of the box of ``rows x cols`` fine nodes from node ``(b0, a0)``."""
+        lattice = self._lattice(self._block_slots(b0, a0, rows, cols, make=False))
+        r, c = b0 % BLOCK, a0 % BLOCK
+        out: I32 = lattice[r : r + rows, c : c + cols]
+        return out
 
     # -- drawing and sharing ---------------------------------------------------------------------
     def tiled_cells(self) -> npt.NDArray[np.intp]:
-        """(n, 2) ``(j, i)`` of the base cells a crater deforms."""
-        out: npt.NDArray[np.intp] = np.argwhere(self._tile_of >= 0)
+        """(n, 2) ``(j, i)`` of the base cells a crater deforms (a fine node of theirs, edges
+        included, is not at 0), in row order."""
+        out: npt.NDArray[np.intp] = np.argwhere(self._nonzero > 0)
         return out
 
     def fine_heights(self, j: int, i: int) -> F64:
@@ -385,20 +469,20 @@ class HeightField:
         z00, z10 = float(z[j, i]), float(z[j, i + 1])
         z01, z11 = float(z[j + 1, i]), float(z[j + 1, i + 1])
         out: F64 = (z00 * (1 - u) + z10 * u) * (1 - v) + (z01 * (1 - u) + z11 * u) * v
-        t = int(self._tile_of[j, i])
-        if t >= 0:
-            out = out + self._tiles[t].astype(np.float64) * 0.001
+        if self._nonzero[j, i] > 0:
+            out = out + self._gather(j * k, i * k, k + 1, k + 1).astype(np.float64) * 0.001
         return out
 
     def digest(self) -> str:
-        """SHA-256 of the grid, its placement and every deformation (sparse, in cell order)."""
-        h = hashlib.sha256(b"dynfx-heightfield-1")
-        h.update(struct.pack("<3i3d", self.nx, self.ny, self.k, self.x0, self.y0, self.cell))
+        """SHA-256 of the grid, its placement and every deformation (the blocks not at 0, in
+        lattice order: the same bits for the same craters whatever order they came in)."""
+        h = hashlib.sha256(b"dynfx-heightfield-2")
+        h.update(struct.pack("<4i3d", self.nx, self.ny, self.k, BLOCK, self.x0, self.y0, self.cell))
         h.update(self.z.astype("<f4").tobytes())
         h.update(self.datum.astype("<f4").tobytes())
-        for j, i in self.tiled_cells():
-            h.update(struct.pack("<2i", int(j), int(i)))
-            h.update(self._tiles[self._tile_of[j, i]].astype("<i4").tobytes())
+        for key in sorted(self._slot_of):
+            h.update(struct.pack("<2i", *divmod(key, self._blocks_x)))
+            h.update(self._pool[self._slot_of[key]].astype("<i4").tobytes())
         return h.hexdigest()
 
     def base_digest(self) -> str:
@@ -418,5 +502,7 @@ class HeightField:
             "nodes": [self.nx + 1, self.ny + 1],
             "height_range_m": [float(self.z.min()), float(self.z.max())],
             "craters": len(self.craters),
-            "deformed_cells": int((self._tile_of >= 0).sum()),
+            "deformed_cells": int((self._nonzero > 0).sum()),
+            "deformation_blocks": len(self._slot_of),
+            "deformation_bytes": len(self._slot_of) * BLOCK * BLOCK * 4,  # the blocks in use
         }

@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "explodable": "explodable",
     "exercise-host": "exercise_host",
     "relay": "relay",
+    "view": "view",
 }
 #: internal processes: they run, but neither the help listing nor an error message names them
 HIDDEN = frozenset({"exercise-host", "relay"})

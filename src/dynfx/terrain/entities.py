@@ -1,48 +1,80 @@
-"""Other hosts' entities, kept from their Entity State PDUs and dead-reckoned between them."""
+"""Other hosts' entities, kept from their Entity State PDUs and dead-reckoned between them.
+
+:class:`EntityTable` is the terrain engines' table (missiles and players); :class:`StealthTable` is
+the stealth viewer's (``dynfx view``): every entity of the exercise, dead-reckoned with its own
+algorithm and pose, and smoothed when a new update arrives so that nothing jumps.
+"""
 
 from __future__ import annotations
 
-from collections import OrderedDict
+import math
+from collections import Counter, OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from dynfx.dis import DeadReckoningAlgorithm, EntityState
+from dynfx.dis.bundle import DecodeError, decode_datagram
+from dynfx.dis.deadreckon import euler_to_matrix
 from dynfx.dis.deadreckon import extrapolate as dead_reckon
 from dynfx.dis.enums import EntityAppearance
+from dynfx.sansio import Addr, Outgoing
 from dynfx.terrain.frame import Frame, Vec3
 
 EntityId = tuple[int, int, int]
+EntityType = tuple[int, int, int, int, int, int, int]
 TIMEOUT_S = 12.0  # DIS: an entity not heard from for 12 s (2.4 heartbeats of 5 s) is gone
 DEACTIVATED = int(EntityAppearance.DEACTIVATED)  # the Entity State appearance bit (23)
 
 
 @dataclass(slots=True)
 class Tracked:
+    """One remote entity: its newest Entity State and when it came.
+
+    ``offset`` and ``turn`` are the stealth view's smoothing: how far (ECEF metres, and psi, theta,
+    phi radians) the pose shown when this update arrived was from the new dead-reckoned pose; the
+    difference fades to zero over :data:`BLEND_S`. Zero for the terrain engines' table.
+    """
+
     pdu: EntityState
     received: float  # engine time of the newest Entity State PDU
+    wall: float = 0.0  # wall-clock time (s since the epoch) it was heard, for the dump
+    offset: Vec3 = (0.0, 0.0, 0.0)
+    turn: Vec3 = (0.0, 0.0, 0.0)
 
 
-def extrapolate(pdu: EntityState, dt: float) -> Vec3:
-    """Dead-reckoned ECEF location ``dt`` seconds after ``pdu`` (IEEE 1278.1 algorithms 1-9 by
-    :mod:`dynfx.dis.deadreckon`); an algorithm outside 0-9 from a remote host counts as static."""
-    p = pdu.location
+def _triple(v: object) -> Vec3:
+    a = np.asarray(v, dtype=np.float64).reshape(3)
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def dead_reckoned_pose(pdu: EntityState, dt: float) -> tuple[Vec3, Vec3]:
+    """(ECEF location, orientation psi, theta, phi) ``dt`` seconds after ``pdu``, by its own
+    algorithm 1-9 with its own acceleration and angular velocity (:mod:`dynfx.dis.deadreckon`);
+    an algorithm outside 0-9 from a remote host, or a non-finite result, counts as static."""
+    still = (_triple(pdu.location), _triple(pdu.orientation))
     alg = pdu.dead_reckoning.algorithm
     if dt <= 0 or not DeadReckoningAlgorithm.STATIC < alg <= DeadReckoningAlgorithm.FVB:
-        return (float(p[0]), float(p[1]), float(p[2]))
-    loc, _ = dead_reckon(
-        alg,
-        p,
+        return still
+    loc, ori = dead_reckon(
+        int(alg),
+        pdu.location,
         pdu.orientation,
         pdu.linear_velocity,
         pdu.dead_reckoning.linear_acceleration,
         pdu.dead_reckoning.angular_velocity,
         dt,
     )
-    out = np.asarray(loc, dtype=np.float64).reshape(3)
-    if not np.all(np.isfinite(out)):
-        return (float(p[0]), float(p[1]), float(p[2]))
-    return (float(out[0]), float(out[1]), float(out[2]))
+    if not (np.all(np.isfinite(loc)) and np.all(np.isfinite(ori))):
+        return still
+    return _triple(loc), _triple(ori)
+
+
+def extrapolate(pdu: EntityState, dt: float) -> Vec3:
+    """Dead-reckoned ECEF location ``dt`` seconds after ``pdu`` (see :func:`dead_reckoned_pose`)."""
+    return dead_reckoned_pose(pdu, dt)[0]
 
 
 class EntityTable:
@@ -51,26 +83,38 @@ class EntityTable:
     def __init__(self, limit: int = 4096) -> None:
         self.limit = limit
         self.entities: OrderedDict[EntityId, Tracked] = OrderedDict()
-        self.evicted = 0
+        self.evicted = 0  # least recently heard, dropped for the limit
+        self.expired = 0  # not heard from for TIMEOUT_S
 
-    def update(self, pdu: EntityState, now: float) -> None:
-        eid = tuple(pdu.entity_id)
-        if eid in self.entities:
-            self.entities.move_to_end(eid)  # type: ignore[arg-type]
-        self.entities[eid] = Tracked(pdu, now)  # type: ignore[index]
+    def update(self, pdu: EntityState, now: float, wall: float = 0.0) -> None:
+        eid: EntityId = tuple(pdu.entity_id)  # type: ignore[assignment]
+        old = self.entities.pop(eid, None)  # heard again: it becomes the most recent
+        self.entities[eid] = self._tracked(pdu, now, wall, old)
         while len(self.entities) > self.limit:
             self.entities.popitem(last=False)
             self.evicted += 1
+
+    def _tracked(self, pdu: EntityState, now: float, wall: float, old: Tracked | None) -> Tracked:
+        """The table's entry for a new Entity State (``old``: the entity's entry before)."""
+        return Tracked(pdu, now, wall)
 
     def remove(self, eid: EntityId) -> None:
         self.entities.pop(eid, None)
 
     def expire(self, now: float) -> None:
+        """Drop the entities not heard from for :data:`TIMEOUT_S` (counted in ``expired``)."""
         while self.entities:
             eid, t = next(iter(self.entities.items()))
             if t.received + TIMEOUT_S > now:
                 break
             del self.entities[eid]
+            self.expired += 1
+
+    def next_expiry(self) -> float | None:
+        """When the least recently heard entity times out; ``None`` for an empty table."""
+        if not self.entities:
+            return None
+        return next(iter(self.entities.values())).received + TIMEOUT_S
 
     def positions(self, now: float, frame: Frame) -> list[tuple[EntityId, Vec3, int]]:
         """(entity ID, local ENU position, entity kind) of each entity at ``now``."""
@@ -89,3 +133,167 @@ class EntityTable:
 
     def __len__(self) -> int:
         return len(self.entities)
+
+
+BLEND_S = 0.5  # the stealth view's smoothing: an update's correction fades in over this long
+DEFAULT_VIEW_LIMIT = 10_000  # entities a stealth view keeps (least recently heard evicted)
+
+
+def _wrap(a: float) -> float:
+    """An angle difference in [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _fade(t: Tracked, now: float) -> float:
+    """How much of an update's correction is still shown at ``now``: 1 on arrival, 0 after
+    :data:`BLEND_S`, smoothstep between (no jump in position nor in velocity)."""
+    s = (now - t.received) / BLEND_S
+    if s >= 1.0:
+        return 0.0
+    s = max(s, 0.0)
+    return 1.0 - s * s * (3.0 - 2.0 * s)
+
+
+def shown_pose(t: Tracked, now: float) -> tuple[Vec3, Vec3]:
+    """(ECEF location, psi, theta, phi) of an entity as the stealth view shows it at ``now``: its
+    dead-reckoned pose plus what is left of the last update's correction."""
+    loc, ori = dead_reckoned_pose(t.pdu, now - t.received)
+    k = _fade(t, now)
+    if k == 0.0:
+        return loc, ori
+    o, r = t.offset, t.turn
+    return (
+        (loc[0] + k * o[0], loc[1] + k * o[1], loc[2] + k * o[2]),
+        (ori[0] + k * r[0], ori[1] + k * r[1], ori[2] + k * r[2]),
+    )
+
+
+def local_heading(frame: Frame, orientation: Vec3) -> float:
+    """Heading in degrees clockwise from north (0..360), in the local frame's tangent plane, of
+    an entity whose orientation is ``orientation`` (DIS psi, theta, phi about the ECEF axes)."""
+    nose = euler_to_matrix(orientation)[0]  # world-to-body: row 0 is the body x axis in ECEF
+    east, north, _ = frame.vec_from_ecef(nose)
+    return math.degrees(math.atan2(float(east), float(north))) % 360.0
+
+
+class StealthTable(EntityTable):
+    """Every entity heard on the exercise, for the stealth viewer: dead-reckoned each with its own
+    algorithm, smoothed over :data:`BLEND_S` when an update arrives, removed after
+    :data:`TIMEOUT_S` of silence, bounded (least recently heard evicted, counted)."""
+
+    def __init__(self, limit: int = DEFAULT_VIEW_LIMIT) -> None:
+        super().__init__(limit)
+
+    def _tracked(self, pdu: EntityState, now: float, wall: float, old: Tracked | None) -> Tracked:
+        if old is None:
+            return Tracked(pdu, now, wall)
+        was_loc, was_ori = shown_pose(old, now)
+        loc, ori = dead_reckoned_pose(pdu, 0.0)
+        offset = (was_loc[0] - loc[0], was_loc[1] - loc[1], was_loc[2] - loc[2])
+        turn = (_wrap(was_ori[0] - ori[0]), _wrap(was_ori[1] - ori[1]), _wrap(was_ori[2] - ori[2]))
+        return Tracked(pdu, now, wall, offset, turn)
+
+    def pose(self, eid: EntityId, now: float) -> tuple[Vec3, Vec3]:
+        """(ECEF location, psi, theta, phi) of one entity as shown at ``now``."""
+        return shown_pose(self.entities[eid], now)
+
+    def to_json(
+        self, now: float, frame: Frame, model_for: Callable[[EntityType], str] | None = None
+    ) -> list[dict[str, Any]]:
+        """The ``--dump-entities`` document: each entity's ID, type, marking, last reported and
+        dead-reckoned ECEF location (and the latter in ``frame``), shown orientation,
+        appearance, when it was last heard, and its model when ``model_for`` chooses one."""
+        out: list[dict[str, Any]] = []
+        for eid, t in self.entities.items():
+            loc, ori = shown_pose(t, now)
+            out.append(
+                {
+                    "entity_id": list(eid),
+                    "entity_type": list(t.pdu.entity_type),
+                    "marking": marking_text(t.pdu),
+                    "reported_location": list(_triple(t.pdu.location)),
+                    "location": list(loc),
+                    "local_location": list(frame.point_from_ecef(loc)),
+                    "orientation": {"psi": ori[0], "theta": ori[1], "phi": ori[2]},
+                    "appearance": t.pdu.appearance,
+                    "damage": DAMAGE[(t.pdu.appearance >> 3) & 3],
+                    "algorithm": int(t.pdu.dead_reckoning.algorithm),
+                    "last_heard": t.wall,
+                    "last_heard_s_ago": now - t.received,
+                }
+            )
+            if model_for is not None:
+                out[-1]["model"] = model_for(t.pdu.entity_type)
+        return out
+
+
+#: the DIS general appearance's damage field (bits 3-4)
+DAMAGE = ("none", "slight", "moderate", "destroyed")
+
+
+def marking_text(pdu: EntityState) -> str:
+    """The Entity State's marking as text (NUL padding dropped; bytes above ASCII kept as Latin-1)."""
+    return pdu.marking.text.split(b"\0", 1)[0].decode("latin-1")
+
+
+class EntityListener:
+    """The stealth viewer's sans-IO engine: it hears every Entity State of its exercise (any site,
+    any application) into a :class:`StealthTable` and counts the PDUs it heard; it sends nothing."""
+
+    def __init__(
+        self,
+        exercise_id: int,
+        *,
+        wall: Callable[[], float],
+        limit: int = DEFAULT_VIEW_LIMIT,
+    ) -> None:
+        self.exercise_id = exercise_id
+        self.wall = wall
+        self.table = StealthTable(limit)
+        self.datagrams = 0
+        self.pdus: Counter[str] = Counter()  # heard in this exercise, by PDU name
+        self.errors: Counter[str] = Counter()  # undecodable PDUs, by DecodeError kind
+        self.other_exercises = 0  # PDUs of another exercise ID, ignored
+        self.left = 0  # entities that said they left (appearance deactivated)
+
+    def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
+        self.datagrams += 1
+        for item in decode_datagram(data):
+            if isinstance(item, DecodeError):
+                self.errors[item.kind] += 1
+            elif item.header.exercise_id != self.exercise_id:
+                self.other_exercises += 1
+            else:
+                self.pdus[item.name] += 1
+                if isinstance(item.pdu, EntityState):
+                    self._entity_state(item.pdu, now)
+
+    def _entity_state(self, pdu: EntityState, now: float) -> None:
+        if pdu.appearance & DEACTIVATED:
+            self.left += 1
+            self.table.remove(tuple(pdu.entity_id))  # type: ignore[arg-type]
+        else:
+            self.table.update(pdu, now, self.wall())
+
+    def datagrams_to_send(self, now: float) -> list[Outgoing]:
+        return []  # a stealth view is passive
+
+    def next_timer(self) -> float | None:
+        return self.table.next_expiry()
+
+    def handle_timer(self, now: float) -> None:
+        self.table.expire(now)
+
+    def stats(self) -> dict[str, Any]:
+        """What it heard: counts for the summary line."""
+        t = self.table
+        return {
+            "datagrams": self.datagrams,
+            "pdus": dict(self.pdus),
+            "errors": dict(self.errors),
+            "other_exercises": self.other_exercises,
+            "entities": len(t),
+            "evicted": t.evicted,
+            "expired": t.expired,
+            "left": self.left,
+        }

@@ -1,0 +1,94 @@
+"""`dynfx view`: a passive stealth viewer of a DIS exercise (docs/view.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dynfx.net.udp import TransportConfig
+
+HELP = "a stealth viewer: every entity heard on the exercise, dead-reckoned (sends nothing)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from dynfx.cli._common import (
+        add_grid_view_arguments,
+        add_transport_arguments,
+        add_world_arguments,
+    )
+    from dynfx.terrain.entities import DEFAULT_VIEW_LIMIT
+
+    add_transport_arguments(parser)
+    add_world_arguments(parser)
+    g = parser.add_argument_group("view")
+    g.add_argument(
+        "--models",
+        type=Path,
+        metavar="FILE",
+        help="model mapping (JSON or TOML) by DIS entity type, over the defaults (docs/view.md)",
+    )
+    g.add_argument(
+        "--dump-entities", type=Path, metavar="PATH", help="the entity table as JSON at exit"
+    )
+    g.add_argument(
+        "--max-entities",
+        type=int,
+        default=DEFAULT_VIEW_LIMIT,
+        metavar="N",
+        help=f"entities kept, least recently heard evicted (default {DEFAULT_VIEW_LIMIT})",
+    )
+    add_grid_view_arguments(parser)
+
+
+def _listening(args: argparse.Namespace) -> TransportConfig:
+    """The transport options as the other tools read them; a unicast view needs no --peer,
+    since it only listens."""
+    from dynfx.cli._common import transport_from_args
+    from dynfx.net.udp import TransportConfig, parse_addr
+
+    if args.transport == "unicast" and not args.peer:
+        bind = parse_addr(args.bind, "--bind", args.port) if args.bind else ("0.0.0.0", args.port)
+        return TransportConfig("unicast", bind)
+    return transport_from_args(args)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dynfx.cli._common import StopFlag, check_common, world_from_args, write_json
+    from dynfx.errors import UserError
+    from dynfx.net.pump import Pump
+    from dynfx.net.udp import UdpTransport
+    from dynfx.terrain.entities import EntityListener
+    from dynfx.viewer.entity_models import ModelMapping
+
+    check_common(args)
+    if args.max_entities < 1:
+        raise UserError(f"--max-entities must be >= 1, got {args.max_entities}")
+    dump = args.dump_entities
+    if dump is not None and not dump.parent.is_dir():
+        raise UserError(f"--dump-entities {dump}: folder {dump.parent} does not exist")
+    if not args.headless:
+        raise UserError("the 3D stealth view is not built yet: run it with --headless")
+    models = ModelMapping.from_file(args.models)  # a bad file fails before a socket opens
+    world = world_from_args(args)
+    engine = EntityListener(args.exercise, wall=time.time, limit=args.max_entities)
+    transport = UdpTransport(_listening(args))
+    stop = StopFlag()
+    try:
+        Pump(engine, transport).run(args.duration, stop)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        transport.close()
+    now = time.monotonic()
+    engine.table.expire(now)
+    entities = engine.table.to_json(now, world.frame, models.model_for)
+    if dump is not None:
+        write_json(dump, {"origin": list(world.origin), "entities": entities})
+    summary = {"role": "view", **engine.stats(), "unknown_types": len(models.unknown)}
+    print(json.dumps(summary), file=sys.stdout, flush=True)
+    return 0

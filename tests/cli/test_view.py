@@ -1,0 +1,66 @@
+"""``dynfx view``: a headless run that hears Entity States over 127.0.0.1, and bad input."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from dynfx.dis import DeadReckoning, DeadReckoningAlgorithm, EntityState, Header, encode_pdu
+from dynfx.terrain.frame import Frame
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_headless_view_hears_and_dumps_entities(tmp_path: Path) -> None:
+    port, dump, frame = free_port(), tmp_path / "entities.json", Frame()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dynfx", "view", "--headless", "--duration", "3", "--terrain",
+         "flat", "--bind", f"127.0.0.1:{port}", "--dump-entities", str(dump)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    pdu = EntityState(
+        entity_id=(5, 6, 7),
+        entity_type=(1, 1, 225, 1, 1, 3, 0),
+        location=frame.point_to_ecef((100.0, 200.0, 0.0)),
+        marking="M1A2 9",
+        dead_reckoning=DeadReckoning(algorithm=DeadReckoningAlgorithm.STATIC),
+    )
+    data = encode_pdu(pdu, Header(exercise_id=1))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for _ in range(100):  # at most 10 s; the view stops after 3
+            if proc.poll() is not None:
+                break
+            s.sendto(data, ("127.0.0.1", port))
+            time.sleep(0.1)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err[-2000:]
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["role"] == "view" and summary["entities"] == 1
+    assert summary["pdus"]["entity_state"] >= 1
+    (e,) = json.loads(dump.read_text())["entities"]
+    assert e["entity_id"] == [5, 6, 7] and e["marking"] == "M1A2 9"
+    assert e["model"] == "land-vehicle" and e["damage"] == "none"
+    assert e["local_location"] == [pytest.approx(v, abs=1e-6) for v in (100.0, 200.0, 0.0)]
+
+
+def test_a_bad_mapping_file_is_one_line_and_exit_2(
+    tmp_path: Path, cli: Callable[..., Any], one_line_error: Callable[..., str]
+) -> None:
+    bad = tmp_path / "models.json"
+    bad.write_text('{"models": {"1.x": "box"}}')
+    r = cli(
+        "view", "--headless", "--terrain", "flat", "--bind", "127.0.0.1:0", "--models", str(bad)
+    )
+    one_line_error(r, "--models", "'x'")

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
+import socket
 import struct
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -305,3 +309,85 @@ def test_pdu_needs_an_action_and_a_known_input_kind(
         assert exc.value.code == 2
         err = capsys.readouterr().err
         assert needle in err.strip().splitlines()[-1] and "Traceback" not in err
+
+
+# ---- replay ---------------------------------------------------------------------------------
+
+KDIS = "kdis_vrforces310_log1_dis5.pcap"
+
+
+def receive_all(sock: socket.socket) -> list[bytes]:
+    got = []
+    sock.settimeout(0.5)
+    with contextlib.suppress(TimeoutError):
+        while True:
+            got.append(sock.recv(65536))
+    return got
+
+
+@pytest.fixture
+def receiver() -> Iterator[tuple[socket.socket, str]]:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    sock.bind(("127.0.0.1", 0))
+    yield sock, f"127.0.0.1:{sock.getsockname()[1]}"
+    sock.close()
+
+
+def replay(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, dict[str, Any], str]:
+    capsys.readouterr()
+    rc = main(["pdu", "replay", *args])
+    cap = capsys.readouterr()
+    return rc, (json.loads(cap.out) if rc == 0 else {}), cap.err
+
+
+def test_replay_sends_the_capture_bytes_unchanged(
+    shared_data: Path, receiver: tuple[socket.socket, str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    sock, to = receiver
+    path = shared_data / "dis" / KDIS
+    sent = [d.payload for d in read_capture(path.read_bytes()).datagrams]
+    rc, summary, _ = replay(capsys, str(path), "--to", to, "--speed", "1000", "--bind", "127.0.0.1")
+    assert rc == 0
+    assert receive_all(sock) == sent
+    assert summary["datagrams"] == len(sent) == 88 and summary["loops"] == 1
+    assert summary["pdus"] == {"detonation": 1, "entity_state": 60, "environmental_process": 6,
+                               "fire": 1, "unknown": 20}  # fmt: skip
+
+
+def test_replay_rewrites_only_the_exercise_id_and_loops_are_bounded(
+    shared_data: Path, receiver: tuple[socket.socket, str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    sock, to = receiver
+    path = shared_data / "dis" / KDIS
+    sent = [d.payload for d in read_capture(path.read_bytes()).datagrams]
+    rc, summary, _ = replay(capsys, str(path), "--to", to, "--speed", "2000", "--exercise", "7",
+                            "--loop", "--loops", "2")  # fmt: skip
+    assert rc == 0 and summary["loops"] == 2 and summary["datagrams"] == 2 * len(sent)
+    got = receive_all(sock)
+    assert len(got) == 2 * len(sent)
+    for a, b in zip(got, sent + sent, strict=True):
+        assert len(a) == len(b) and a[1] == 7  # every capture datagram here is a single PDU
+        assert a[:1] + a[2:] == b[:1] + b[2:]
+
+
+def test_replay_of_a_non_capture_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for text in ("just some notes\n", "deadbeef\n", ""):
+        bad = tmp_path / "notes.txt"
+        bad.write_text(text)
+        rc, _, err = replay(capsys, str(bad), "--to", "127.0.0.1:9")
+        assert rc == 2 and len(err.strip().splitlines()) == 1 and str(bad) in err
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [["--speed", "0"], ["--exercise", "256"], ["--loops", "0"], ["--duration", "-1"],
+     ["--to", "nowhere"]],
+)  # fmt: skip
+def test_replay_bad_flags_exit_2(
+    shared_data: Path, capsys: pytest.CaptureFixture[str], flags: list[str]
+) -> None:
+    rc, _, err = replay(capsys, str(shared_data / "dis" / KDIS), "--to", "127.0.0.1:9", *flags)
+    assert rc == 2 and flags[0] in err and "Traceback" not in err

@@ -16,12 +16,14 @@ from dynfx.dis.pcap import read_capture, write_pcap
 
 FILES = {
     "kdis_vrforces310_log1_dis5.pcap": {
-        "entity_state": 60, "unknown": 26, "fire": 1, "detonation": 1,
+        "entity_state": 60, "unknown": 20, "environmental_process": 6, "fire": 1, "detonation": 1,
     },
     "opendisjava_testvectors_dis6_dis7.pcap": {
         "entity_state": 6, "fire": 2, "detonation": 1, "unknown": 26,
     },
-    "opendis7_Entity90DegreesTurnPlainText_dis7.pcap": {"entity_state": 97, "unknown": 181},
+    "opendis7_Entity90DegreesTurnPlainText_dis7.pcap": {
+        "entity_state": 97, "environmental_process": 30, "unknown": 151,
+    },
 }  # fmt: skip
 
 

@@ -1,4 +1,4 @@
-"""Our decoded Entity State, Fire and Detonation fields agree with tshark's DIS dissector on real
+"""Our decoded Entity State, Fire, Detonation and Environmental Process fields agree with tshark's DIS dissector on real
 third-party captures (tshark is an independent implementation; the project's set-up installs it)."""
 
 from __future__ import annotations
@@ -11,7 +11,14 @@ from typing import Any
 
 import pytest
 
-from dynfx.dis import Decoded, Detonation, EntityState, Fire, decode_datagram
+from dynfx.dis import (
+    Decoded,
+    Detonation,
+    EntityState,
+    EnvironmentalProcess,
+    Fire,
+    decode_datagram,
+)
 from dynfx.dis.pcap import read_capture
 from dynfx.dis.timestamp import from_dis
 
@@ -40,8 +47,17 @@ TYPE = [
     "dis.extra",
 ]
 BURST = ["dis.warhead", "dis.fuse", "dis.quality", "dis.rate"]
+ENVIRONMENT_TYPE = [
+    f"dis.environmental.{n}"
+    for n in ("kind", "domain", "class", "category", "subcategory", "specific", "extra")
+]
+ENVIRONMENTAL = ENVIRONMENT_TYPE + [
+    f"dis.environmental.{n}"
+    for n in ("model_type", "environment_status_last", "number_of_environment_records",
+              "sequence_number")
+]  # fmt: skip
 FIELDS = (
-    COMMON + IDS + TYPE + BURST + [
+    COMMON + IDS + TYPE + BURST + ENVIRONMENTAL + [
         "dis.force_id", "dis.num_articulation_params", "dis.appearance", "dis.capabilities",
         "dis.entity_marking", "dis.entity_marking_character_set",
         "dis.site", "dis.application", "dis.event_number",
@@ -152,8 +168,19 @@ def check_warfare(row: dict[str, list[str]], p: Fire | Detonation) -> None:
         assert ints(row, "dis.num_articulation_params") == [len(p.variable_parameters)]
 
 
+def check_environmental(row: dict[str, list[str]], p: EnvironmentalProcess) -> None:
+    assert [ints(row, n)[0] for n in IDS] == list(p.environmental_process_id)
+    assert [ints(row, n)[0] for n in ENVIRONMENT_TYPE] == list(p.environment_type)
+    assert ints(row, "dis.environmental.model_type") == [p.model_type]
+    # tshark names both status bits (0: last, 1: on) "environment_status_last"
+    status = p.environment_status
+    assert ints(row, "dis.environmental.environment_status_last") == [status & 1, status >> 1 & 1]
+    assert ints(row, "dis.environmental.number_of_environment_records") == [len(p.records)]
+    assert ints(row, "dis.environmental.sequence_number") == [p.sequence_number]
+
+
 def test_fields_agree_with_tshark(shared_data: Path) -> None:
-    checked: dict[str, int] = {"entity_state": 0, "fire": 0, "detonation": 0}
+    checked = dict.fromkeys(("entity_state", "fire", "detonation", "environmental_process"), 0)
     for path in sorted((shared_data / "dis").glob("*.pcap")):
         rows = tshark_rows(path)
         for d in read_capture(path.read_bytes()).datagrams:
@@ -165,7 +192,11 @@ def test_fields_agree_with_tshark(shared_data: Path) -> None:
             check_common(row, first)
             if isinstance(first.pdu, EntityState):
                 check_entity_state(row, first.pdu)
+            elif isinstance(first.pdu, EnvironmentalProcess):
+                check_environmental(row, first.pdu)
             else:
                 check_warfare(row, first.pdu)
             checked[first.name] += 1
-    assert checked == {"entity_state": 163, "fire": 3, "detonation": 2}
+    assert checked == {
+        "entity_state": 163, "fire": 3, "detonation": 2, "environmental_process": 36,
+    }  # fmt: skip

@@ -3,7 +3,8 @@
 decode reads a pcap, pcapng (UDP payloads on any port), raw binary (concatenated PDUs) or hex lines
 (one datagram per line) and writes one JSON object per PDU to stdout; decode errors go to stderr,
 one line each, and decoding goes on. encode reads those JSON Lines back and writes raw bytes, hex
-lines or a pcap; `decode | encode` reproduces the input bytes.
+lines or a pcap; `decode | encode` reproduces the input bytes. replay sends a capture's datagrams
+to an address with their recorded spacing (see :mod:`dynfx.dis.replay`) and prints a summary.
 """
 
 from __future__ import annotations
@@ -12,20 +13,24 @@ import argparse
 import io
 import json
 import os
+import socket
 import sys
 import tempfile
+import time
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from dynfx.dis import Decoded, DecodeError, decode_datagram, encode_pdu
+from dynfx.dis import Decoded, DecodeError, DecodeStats, decode_datagram, encode_pdu
 from dynfx.dis.errors import FieldError
 from dynfx.dis.jsonio import from_json, to_json
 from dynfx.dis.pcap import is_capture, read_capture, write_pcap
+from dynfx.dis.replay import Replay, pdu_spans, schedule, split_pdus
 from dynfx.errors import UserError
+from dynfx.net.udp import parse_addr
 
-HELP = "DIS bytes <-> JSON Lines: decode pcap/pcapng/raw/hex, encode raw/hex/pcap"
+HELP = "DIS bytes <-> JSON Lines: decode pcap/pcapng/raw/hex, encode raw/hex/pcap; replay captures"
 _HEX_CHARS = set(b"0123456789abcdefABCDEF \t\r\n:")
 
 
@@ -64,6 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     e.add_argument("-o", "--output", metavar="PATH", help="output file (default: stdout)")
     e.add_argument("--port", type=int, default=3000, help="UDP port of pcap frames (default 3000)")
+    _add_replay_arguments(sub.add_parser("replay", help="re-send a capture with its timing"))
     sub.add_parser(
         "dissector",
         help="print the path of the Wireshark Lua dissector for PDU types 230-235 "
@@ -71,9 +77,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_replay_arguments(r: argparse.ArgumentParser) -> None:
+    r.add_argument("path", metavar="CAPTURE", help="pcap, pcapng, raw DIS or hex file")
+    r.add_argument("--to", required=True, metavar="ADDR:PORT", help="where to send (e.g. :3000)")
+    r.add_argument("--bind", metavar="ADDR[:PORT]", default="0.0.0.0:0", help="local address")
+    r.add_argument("--speed", type=float, default=1.0, metavar="X", help="time scale (2 = twice)")
+    r.add_argument("--exercise", type=int, metavar="N", help="rewrite every PDU's exercise ID")
+    r.add_argument("--port", type=int, metavar="N", help="captures: only datagrams to/from port N")
+    r.add_argument("--loop", action="store_true", help="start again at the end, until stopped")
+    r.add_argument("--loops", type=int, metavar="N", help="send the capture N times (a bound)")
+    r.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (a bound)")
+    r.add_argument(
+        "--interval",
+        type=float,
+        default=0.1,
+        metavar="S",
+        help="raw and hex input (no recorded times): seconds between datagrams (default 0.1)",
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     if args.action == "decode":
         return _decode(args)
+    if args.action == "replay":
+        return _replay(args)
     if args.action == "dissector":
         print(Path(__file__).resolve().parents[1] / "dis" / "wireshark" / "dynfx_de.lua")
         return 0
@@ -201,6 +228,111 @@ def _decode(args: argparse.Namespace) -> int:
         )
     out.flush()
     return 1 if args.strict and (errors or problems) else 0
+
+
+# ---- replay --------------------------------------------------------------------------------
+
+
+def _check_replay_args(args: argparse.Namespace) -> None:
+    if not args.speed > 0:
+        raise UserError(f"--speed: {args.speed} is not above 0")
+    if args.exercise is not None and not 0 <= args.exercise <= 255:
+        raise UserError(f"--exercise: {args.exercise} is not an exercise ID 0-255")
+    if args.port is not None and not 0 < args.port < 65536:
+        raise UserError(f"--port: {args.port} is not a UDP port 1-65535")
+    if args.loops is not None and args.loops < 1:
+        raise UserError(f"--loops: {args.loops} is not a count of 1 or more")
+    if args.duration is not None and not args.duration > 0:
+        raise UserError(f"--duration: {args.duration} is not above 0 seconds")
+    if not args.interval >= 0:
+        raise UserError(f"--interval: {args.interval} is not 0 seconds or more")
+
+
+def _replay_plan(
+    args: argparse.Namespace, name: str, data: bytes
+) -> tuple[str, list[float], list[bytes]]:
+    """(input kind, recorded times, payloads) of the input."""
+    problems: list[str] = []
+    kind = "capture" if is_capture(data) else "raw"
+    grams = list(_datagrams(name, data, "auto", problems, args.port))
+    for p in problems:
+        sys.stderr.write(f"dynfx pdu replay: {name}: {p}\n")
+    if grams and "time" in grams[0][1]:
+        return kind, [float(extra["time"]) for _, extra, _ in grams], [p for *_, p in grams]
+    payloads = [p for _, _, p in grams]
+    if grams and "line" not in grams[0][1]:
+        payloads = split_pdus(payloads[0])
+    else:
+        kind = "hex"
+    if payloads and not any(pdu_spans(p)[0] for p in payloads):
+        raise UserError(f"{name}: not a capture and no DIS PDU in it (no header with version 4-7)")
+    return kind, [i * args.interval for i in range(len(payloads))], payloads
+
+
+def _replay(args: argparse.Namespace) -> int:
+    _check_replay_args(args)
+    dest = parse_addr(args.to, "--to")
+    bind = parse_addr(args.bind, "--bind", 0)
+    name, data = _read_input(args.path)
+    kind, times, payloads = _replay_plan(args, name, data)
+    if not payloads:
+        raise UserError(f"{name}: no UDP datagrams to replay")
+    loops = None if args.loop and args.loops is None else (args.loops or 1)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+        try:
+            sock.bind(bind)
+        except OSError as exc:
+            raise UserError(f"--bind {args.bind}: cannot bind ({exc.strerror})") from None
+        summary = _send(
+            sock,
+            dest,
+            Replay(
+                schedule(times, payloads, args.speed),
+                time.monotonic(),
+                loops,
+                args.duration,
+                args.exercise,
+            ),
+        )
+    finally:
+        sock.close()
+    summary.update({"input": kind, "to": f"{dest[0]}:{dest[1]}", "speed": args.speed})
+    print(json.dumps(summary), flush=True)
+    return 0
+
+
+def _send(sock: socket.socket, dest: tuple[str, int], replay: Replay) -> dict[str, Any]:
+    """Send the replay's datagrams on the wall clock until it ends or Ctrl-C; the summary."""
+    stats = DecodeStats()
+    first = last = None
+    interrupted = False
+    try:
+        while (due := replay.next_timer()) is not None:
+            wait = due - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+            for payload in replay.datagrams_to_send(time.monotonic()):
+                try:
+                    sock.sendto(payload, dest)
+                except OSError as exc:
+                    raise UserError(
+                        f"--to {dest[0]}:{dest[1]}: cannot send ({exc.strerror})"
+                    ) from None
+                last = time.monotonic()
+                first = first if first is not None else last
+                decode_datagram(payload, stats)
+    except KeyboardInterrupt:
+        interrupted = True
+    return {
+        "datagrams": replay.sent,
+        "pdus": dict(sorted(stats.pdus.items())),
+        "decode_errors": dict(sorted(stats.errors.items())),
+        "loops": replay.completed,
+        "seconds": round(last - first, 6) if first is not None and last is not None else 0.0,
+        "interrupted": interrupted,
+    }
 
 
 # ---- encode --------------------------------------------------------------------------------

@@ -1,9 +1,9 @@
 """dynfx.dis: a sans-IO DIS codec (bytes in, typed PDUs out, and back).
 
-The six Destructible Entity PDUs of the thesis (types 230-235), Entity State, Fire, Detonation and
-Point Object State are modelled; every other PDU type is kept as header + raw body. Models are
-frozen, slotted dataclasses that validate themselves; :func:`decode_datagram` never raises for
-remote data.
+The six Destructible Entity PDUs of the thesis (types 230-235), Entity State, Fire, Detonation,
+Point Object State and Environmental Process are modelled; every other PDU type is kept as header +
+raw body. Models are frozen, slotted dataclasses that validate themselves; :func:`decode_datagram`
+never raises for remote data.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from dynfx.dis.enums import (
     PduType,
     ProtocolFamily,
 )
+from dynfx.dis.environmental import EnvironmentalProcess, EnvironmentRecord
 from dynfx.dis.errors import FieldError
 from dynfx.dis.header import HEADER_SIZE, Header
 from dynfx.dis.point_object import PointObjectState
@@ -58,6 +59,8 @@ __all__ = [
     "Detonation",
     "DetonationResult",
     "EntityState",
+    "EnvironmentRecord",
+    "EnvironmentalProcess",
     "FieldError",
     "Fire",
     "Header",

@@ -3,7 +3,14 @@ absent is kept as UnknownPdu. :mod:`dynfx.dis.jsonio` looks JSON forms up here."
 
 from __future__ import annotations
 
-from dynfx.dis import destructible, entity_state, point_object, unknown, warfare
+from dynfx.dis import (
+    destructible,
+    entity_state,
+    environmental,
+    point_object,
+    unknown,
+    warfare,
+)
 from dynfx.dis._wire import Codec, JsonForm
 from dynfx.dis.errors import FieldError
 
@@ -36,7 +43,7 @@ def register(codec: Codec) -> None:
     BY_CLASS[codec.cls] = codec
 
 
-for _module in (destructible, entity_state, warfare, point_object):
+for _module in (destructible, entity_state, warfare, point_object, environmental):
     for _codec in _module.CODECS:
         register(_codec)
 register_json(unknown.JSON_FORM)

@@ -40,6 +40,7 @@ class DetonationRun:
     point : (n, 3) float64, the detonation's location in the local frame (ENU metres), and
     location : (n, 3) float64 as the PDU gave it (ECEF);
     owner : the firing host of each; munition_id : (site, host, entity) of each munition;
+    target : (site, application, entity) of each target entity (0, 0, 0: none);
     result : (n,) detonation results; burst : (munition type 7-tuple, warhead, quantity) of each.
     ``other_exercise``: PDUs of other exercises left out.
     """
@@ -48,6 +49,7 @@ class DetonationRun:
     location: NDArray[np.float64]
     owner: list[HostKey]
     munition_id: list[tuple[int, int, int]]
+    target: list[tuple[int, int, int]]
     result: list[int]
     burst: list[tuple[tuple[int, ...], int, int]]
     other_exercise: int
@@ -90,6 +92,7 @@ def decode_run(
         location=ecef,
         owner=[(s, h) for s, h, _ in firing.tolist()],
         munition_id=[(s, h, e) for s, h, e in b["munition_id"][mine].tolist()],
+        target=[(s, h, e) for s, h, e in b["target_entity_id"][mine].tolist()],
         result=b["detonation_result"][mine].tolist(),
         burst=[(tuple(v[:7]), v[7], v[8]) for v in bursts],
         other_exercise=int(len(mine) - mine.sum()),

@@ -36,6 +36,8 @@ class Stats:
     pdus_in: Counter[str] = field(default_factory=Counter)
     pdus_out: Counter[str] = field(default_factory=Counter)
     drops: Counter[str] = field(default_factory=Counter)
+    #: Detonation PDUs of this exercise by the firing simulator (site, application)
+    detonations_by_simulator: Counter[tuple[int, int]] = field(default_factory=Counter)
     datagrams_in: int = 0
     datagrams_out: int = 0
     bytes_in: int = 0
@@ -53,11 +55,16 @@ class Stats:
             self._window.popleft()
         return 8.0 * sum(n for _, n in self._window) / BANDWIDTH_WINDOW_S
 
+    def simulators(self) -> dict[str, int]:
+        """Detonations by firing simulator, keyed ``"site:application"``, in key order."""
+        return {f"{s}:{a}": n for (s, a), n in sorted(self.detonations_by_simulator.items())}
+
     def to_json(self) -> dict[str, Any]:
         return {
             "pdus_in": dict(self.pdus_in),
             "pdus_out": dict(self.pdus_out),
             "drops": dict(self.drops),
+            "detonations_by_simulator": self.simulators(),
             "datagrams_in": self.datagrams_in,
             "datagrams_out": self.datagrams_out,
             "bytes_in": self.bytes_in,

@@ -92,6 +92,15 @@ from dynfx.terrain.wire import (
     to_create_modify,
     to_deletion,
 )
+from dynfx.terrain.wrecks import (
+    WRECK_RESULTS,
+    EntityId,
+    WreckBook,
+    leaves_wreck,
+    names_entity,
+    reported_destroyed,
+    wreck_extents,
+)
 
 FROM_START = 1  # Request Object minimum 1: "from the first change" (thesis: unknown host -> 1)
 MAX_CURRENT = 32767  # current records per owning host at the terrain manager (half the window)
@@ -174,6 +183,8 @@ class TerrainManager(EngineBase):
             max_jobs=config.max_jobs,
         )
         self.craters = 0
+        self.wrecks = 0  # wrecks of destroyed entities recorded (dynfx.terrain.wrecks)
+        self.wreck_book = WreckBook()
         self._refreshing = False
         self._logged_out = 0  # datagrams queued in self._out already in the PDU log
         self._handlers: dict[type, Handler] = {
@@ -318,6 +329,7 @@ class TerrainManager(EngineBase):
     # -- detonations -> damage ----------------------------------------------------------------------
     def _on_detonation(self, pdu: Detonation, addr: Addr, now: float) -> None:
         owner = (pdu.firing_entity_id[0], pdu.firing_entity_id[1])
+        self.stats.detonations_by_simulator[owner] += 1
         p = self.frame.point_from_ecef(pdu.location)
         if not all(math.isfinite(v) for v in p):
             self.stats.drops["bad_location"] += 1
@@ -330,11 +342,15 @@ class TerrainManager(EngineBase):
             return
         if pdu.detonation_result in CRATER_RESULTS:
             c = self.damage.crater(bd.munition_type, bd.warhead, bd.quantity)
-            if c is not None:
-                z = 0.0 if ground is None else float(ground.height(p[0], p[1]))
-                self._crater(owner, c, (p[0], p[1], z), pdu.location)
+            if c is None:
+                self.stats.drops["no_damage_rule"] += 1
+                return
+            z = 0.0 if ground is None else float(ground.height(p[0], p[1]))
+            self._crater(owner, c, (p[0], p[1], z), pdu.location)
         elif pdu.detonation_result in IMPACT_RESULTS:
             self._impact(p, bd.warhead)
+            if pdu.detonation_result in WRECK_RESULTS:
+                self._target_hit(tuple(pdu.target_entity_id), p)  # type: ignore[arg-type]
 
     def _on_detonation_run(self, run: DetonationRun) -> None:
         """What :meth:`_on_detonation` does to each Detonation of ``run``, in order, with the
@@ -352,6 +368,7 @@ class TerrainManager(EngineBase):
             cells = ground.cells_at(xs, ys)
         touched: set[tuple[int, int]] = set()  # base cells this run's craters changed
         entities = self.entities
+        self.stats.detonations_by_simulator.update(run.owner)
         points, zl, good = pts.tolist(), zs.tolist(), finite.tolist()
         for n, ok in enumerate(inside.tolist()):
             if not good[n]:
@@ -365,6 +382,7 @@ class TerrainManager(EngineBase):
             if result in CRATER_RESULTS:
                 c = self.damage.crater(*run.burst[n])
                 if c is None:
+                    self.stats.drops["no_damage_rule"] += 1
                     continue
                 x, y, z = points[n][0], points[n][1], zl[n]
                 if cells[n] in touched:
@@ -373,7 +391,10 @@ class TerrainManager(EngineBase):
                 if rec is not None and ground is not None:
                     self._touch(rec, touched)
             elif result in IMPACT_RESULTS:
-                self._impact((points[n][0], points[n][1], points[n][2]), run.burst[n][1])
+                p = (points[n][0], points[n][1], points[n][2])
+                self._impact(p, run.burst[n][1])
+                if result in WRECK_RESULTS:
+                    self._target_hit(run.target[n], p)
 
     def _touch(self, rec: Record, touched: set[tuple[int, int]]) -> None:
         """Add the base cells ``rec``'s crater changes to ``touched``."""
@@ -436,6 +457,41 @@ class TerrainManager(EngineBase):
                 orientation=hit.orientation, height=hit.height, length=hit.length,
                 width=hit.width, appearance=after,
             )  # fmt: skip
+
+    def _target_hit(self, target: EntityId, p: tuple[float, float, float]) -> None:
+        """A Detonation destroyed the entity it names at ``p``: its wreck there, unless its
+        Entity State says it is an aircraft, a munition or a person."""
+        if not names_entity(target) or self.wreck_book.known(target):
+            return
+        heard = self.entities.entities.get(target)
+        if leaves_wreck(None if heard is None else tuple(heard.pdu.entity_type)):
+            self._wreck(target, p)
+        else:
+            self.wreck_book.note(target, None)
+
+    def _wreck(self, entity: EntityId, p: tuple[float, float, float]) -> None:
+        """Record destroyed ``entity``'s wreck at ``p`` (on the ground when one is kept), owned by
+        its own simulator -- or claim the unclaimed wreck of that simulator standing there."""
+        owner = (entity[0], entity[1])
+        there = self.footprints.object_at(p[0], p[1])
+        if self.wreck_book.unclaimed(there, owner):
+            assert there is not None
+            self.wreck_book.note(entity, (there.owner, there.object_id))
+            return
+        ground = self.ground
+        if ground is not None and not ground.contains(p[0], p[1]):
+            self.stats.drops["wreck_outside_extent"] += 1
+            self.wreck_book.note(entity, None)
+            return
+        z = p[2] if ground is None else float(ground.height(p[0], p[1]))
+        height, length, width = wreck_extents()
+        rec = self.create_modify(
+            owner, object_type=ObjectType.VEHICLE_HULK, object_material=Material.STEEL,
+            location=(p[0], p[1], z), height=height, length=length, width=width,
+            appearance=Appearance.DESTROYED,
+        )  # fmt: skip
+        self.wreck_book.note(entity, None if rec is None else (rec.owner, rec.object_id))
+        self.wrecks += rec is not None
 
     def _point_object(
         self, rec: Record, diameter: float, depth: float, ecef: tuple[float, float, float]
@@ -517,8 +573,17 @@ class TerrainManager(EngineBase):
         self.replies.add(addr, replies, "reply_object")
 
     def _on_entity_state(self, pdu: EntityState, addr: Addr, now: float) -> None:
-        if (pdu.entity_id[0], pdu.entity_id[1]) != self.address:
-            self.entities.update(pdu, now)
+        if (pdu.entity_id[0], pdu.entity_id[1]) == self.address:
+            return
+        self.entities.update(pdu, now)
+        eid: EntityId = (pdu.entity_id[0], pdu.entity_id[1], pdu.entity_id[2])
+        if reported_destroyed(pdu.appearance) and not self.wreck_book.known(eid):
+            if not leaves_wreck(tuple(pdu.entity_type)):
+                self.wreck_book.note(eid, None)
+                return
+            p = self.frame.point_from_ecef(pdu.location)
+            if all(math.isfinite(v) for v in p):
+                self._wreck(eid, p)
 
     def _on_terrain_pdu(self, pdu: Any, addr: Addr, now: float) -> None:
         self.stats.drops["not_terrain_manager"] += 1

@@ -58,9 +58,11 @@ from dynfx.explosions.particles import Trail
 from dynfx.explosions.physical import EventId
 from dynfx.explosions.smoke import TRAIL, TRAIL_SPACING_M
 from dynfx.terrain.craters import crater_shape
+from dynfx.terrain.footprints import holds
 from dynfx.terrain.matrix import Record
 from dynfx.terrain.player import Player
 from dynfx.terrain.world import World
+from dynfx.terrain.wrecks import is_wreck
 from dynfx.viewer.director import Cue, Director, Scene, Shot, toggle_stratus
 from dynfx.viewer.eye import EyeState, MouseEye
 from dynfx.viewer.fragments import FragmentNode
@@ -454,6 +456,11 @@ class BattlefieldTool(Tool):
             np_.setPos(x, y, self.ground.height(x, y) + 0.15)
             np_.setScale(rx, ry, depth)
             self._crater_nodes[key] = np_
+            if is_wreck(rec):  # a target destroyed before this view joined: shown as a wreck
+                for t in self.host.plan.targets:
+                    node = self.target_nodes.get(t.entity)
+                    if node is not None and not node.isEmpty() and holds(rec, *t.position[:2]):
+                        node.setColorScale(0.22, 0.2, 0.18, 1.0)
 
     def _sync_missiles(self) -> None:
 

@@ -388,7 +388,8 @@ class GridTool(Tool):
             lines.append(f"holes {sum(len(h) for h in e.holes().values())}")
             lines.append(f"missiles fired {e.fired}{' (firing)' if e.firing else ''}")
         else:
-            lines.append(f"craters made {e.craters}")
+            lines.append(f"craters made {e.craters}   wrecks {e.wrecks}")
+            lines += [f"  detonations {k:<12}{v:>6}" for k, v in s.simulators().items()]
             lines.append(f"replies pending {e.pending_replies}")
         lines.append(f"bandwidth {s.bandwidth_bps(now) / 1000:.1f} kbit/s")
         if self.contour_interval is not None:

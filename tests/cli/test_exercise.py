@@ -78,7 +78,7 @@ def test_bad_flags_are_one_line_and_nothing_is_written(
     [
         (["--loss", "1"], "expected a fraction in [0, 1)"),
         (["--reorder", "lots"], "expected a fraction such as 0.3"),
-        (["--transport", "broadcast"], "--transport"),
+        (["--transport", "carrier-pigeon"], "--transport"),
         (["--players", "three"], "--players"),
         (["--models"], "--models"),
         (["--partition", "view"], "expected HOST:START:SECONDS"),

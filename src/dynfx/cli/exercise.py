@@ -4,7 +4,9 @@ craters and explosions — with a report of what happened."""
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -14,6 +16,7 @@ from dynfx.errors import UserError
 if TYPE_CHECKING:
     from dynfx.clouds.cloudfile import CloudDesign
     from dynfx.exercise.plan import ExercisePlan
+    from dynfx.terrain.world import World
     from dynfx.winds.scenario import Scenario
 
 HELP = "run the networked battlefield: a terrain manager, N players and the 3D view; write a report"
@@ -37,6 +40,15 @@ def _partition(text: str) -> tuple[str, float, float]:
         raise argparse.ArgumentTypeError(
             f"expected HOST:START:SECONDS such as player-2:10:5, got {text!r}"
         ) from None
+
+
+def _host_address(text: str) -> tuple[str, str]:
+    name, sep, address = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(
+            f"expected HOST=ADDR such as player-2=10.0.0.12, got {text!r}"
+        )
+    return name, address
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -119,9 +131,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--transport",
-        choices=("unicast",),
+        choices=("unicast", "broadcast", "multicast"),
         default="unicast",
-        help="unicast peer lists on 127.0.0.x (one machine)",
+        help="unicast peer lists on 127.0.0.x (one machine, default), or broadcast / multicast "
+        "on a LAN (with --plan-only, then --role on each machine)",
+    )
+    parser.add_argument(
+        "--address",
+        type=_host_address,
+        action="append",
+        default=[],
+        metavar="HOST=ADDR",
+        help="host HOST's own IPv4 address (terrain-manager, player-N, view; repeat); "
+        "the others follow --address-base",
+    )
+    parser.add_argument(
+        "--broadcast", default="255.255.255.255", metavar="ADDR", help="the LAN's broadcast address"
+    )
+    parser.add_argument("--group", default="239.1.2.3", metavar="ADDR", help="multicast group")
+    parser.add_argument(
+        "--plan-only",
+        action="store_true",
+        help="write OUT/plan.json (and the ground and target model) for --role runs, then exit",
+    )
+    parser.add_argument(
+        "--start-in",
+        type=float,
+        default=20.0,
+        metavar="S",
+        help="with --plan-only: the exercise starts S seconds after the plan is written (default 20)",
+    )
+    parser.add_argument(
+        "--role",
+        choices=("terrain-manager", "player", "view"),
+        help="start one host of a written --plan on this machine (the view writes the report)",
+    )
+    parser.add_argument("--plan", type=Path, metavar="PLAN", help="the plan.json of --role")
+    parser.add_argument(
+        "--player", type=int, metavar="N", help="with --role player: which one, from 1"
     )
     parser.add_argument(
         "--address-base",
@@ -149,8 +196,20 @@ def run(args: argparse.Namespace) -> int:
     from dynfx.cli._common import world_from_args
     from dynfx.exercise.plan import SITE, ExercisePlan
     from dynfx.exercise.targets import place_targets, write_target_model
-    from dynfx.viewer.shell import has_display
 
+    if args.role is not None:
+        return _run_role(args)
+    if args.plan is not None or args.player is not None:
+        raise UserError("--plan and --player go with --role")
+    if args.transport != "unicast" and not args.plan_only:
+        raise UserError(
+            f"--transport {args.transport} runs across machines: write the plan with --plan-only, "
+            "then start each host with --role on its machine (docs/exercise.md, Across machines)"
+        )
+    if args.plan_only and (args.kill_manager_at is not None or args.restart_player_at is not None):
+        raise UserError("--kill-manager-at and --restart-player-at need every host on this machine")
+    if not args.start_in >= 0:
+        raise UserError(f"--start-in must be >= 0 seconds, got {args.start_in:g}")
     out: Path = args.out
     # every flag is checked before anything is written
     if args.targets < 0:
@@ -192,7 +251,13 @@ def run(args: argparse.Namespace) -> int:
         players=args.players,
         duration_s=args.duration,
         seed=args.seed,
+        transport=args.transport,
         address_base=args.address_base,
+        addresses=dict(args.address),
+        broadcast_address=args.broadcast,
+        multicast_group=args.group,
+        settle_s=args.settle,
+        epoch=time.time() + args.start_in if args.plan_only else None,
         port=args.port,
         late_join_s=args.late_join,
         fire_interval_s=args.fire_interval,
@@ -219,8 +284,57 @@ def run(args: argparse.Namespace) -> int:
         if not args.models:
             write_target_model(default_model)
         world.save(ground_file)
+        if args.plan_only:
+            plan.save(out / "plan.json")
     except OSError as exc:
         raise UserError(f"--out {out}: cannot write there ({exc.strerror})") from None
+    if args.plan_only:
+        print(f"dynfx exercise: plan {(out / 'plan.json').resolve()}: start each host with "
+              f"--role --plan before it starts in {args.start_in:g} s", file=sys.stderr)  # fmt: skip
+        return 0
+    return _run_exercise(args, plan, world)
+
+
+def _run_role(args: argparse.Namespace) -> int:
+    """``--role``: one host of a written plan; the view also runs the exercise's end and report."""
+    from dynfx.cli._common import StopFlag
+    from dynfx.exercise.orchestrator import run_role
+    from dynfx.exercise.plan import ExercisePlan
+
+    if args.plan is None:
+        raise UserError("--role needs --plan PLAN (the plan.json that --plan-only wrote)")
+    plan = ExercisePlan.load(args.plan)
+    if args.role == "player":
+        if args.player is None or not 1 <= args.player <= plan.players:
+            raise UserError(f"--role player needs --player N, N in 1..{plan.players} (the plan's)")
+        name = f"player-{args.player}"
+    elif args.player is not None:
+        raise UserError("--player goes with --role player")
+    else:
+        name = args.role
+    if name == "view":
+        args.out = args.plan.parent
+        args.cloud_file = Path(plan.cloud_file) if plan.cloud_file else None
+        args.wind = Path(plan.wind_file) if plan.wind_file else None
+        return _run_exercise(args, plan, plan.world(), local=frozenset())
+    return run_role(plan, args.plan, name, StopFlag(signal.SIGTERM, signal.SIGINT), _say)
+
+
+def _say(text: str) -> None:
+    print(f"dynfx exercise: {text}", file=sys.stderr, flush=True)
+
+
+def _run_exercise(
+    args: argparse.Namespace,
+    plan: ExercisePlan,
+    world: World,
+    local: frozenset[str] | None = None,
+) -> int:
+    """Run the exercise (every host on this machine, or those in ``local``), then its report."""
+    from dynfx.viewer.shell import has_display
+
+    out: Path = args.out
+    x0, y0, x1, y1 = world.box
     if not args.no_view and not args.offscreen and not has_display():
         print("dynfx exercise: no display found, rendering offscreen", file=sys.stderr)
         args.offscreen = True
@@ -229,12 +343,10 @@ def run(args: argparse.Namespace) -> int:
     from dynfx.cli._common import load_forms
     from dynfx.exercise.orchestrator import Exercise
 
-    def say(text: str) -> None:
-        print(f"dynfx exercise: {text}", file=sys.stderr, flush=True)
-
+    say = _say
     say(
         f"{plan.players} players (the last joins at {plan.late_join_at:.0f} s), "
-        f"{len(plan.targets)} targets, {plan.duration_s:.0f} s + {args.settle:.0f} s settle, "
+        f"{len(plan.targets)} targets, {plan.duration_s:.0f} s + {plan.settle_s:.0f} s settle, "
         f"loss {plan.loss:.0%}, out {out}"
     )
     faults = _faults(plan)
@@ -246,7 +358,7 @@ def run(args: argparse.Namespace) -> int:
         f"{g.cell:g} m cells, heights {float(g.z.min()):.0f}..{float(g.z.max()):.0f} m, origin "
         f"{world.origin[0]:.4f} {world.origin[1]:.4f}"
     )
-    ex = Exercise(plan, out, load_forms(plan), settle_s=args.settle, progress=say)
+    ex = Exercise(plan, out, load_forms(plan), settle_s=plan.settle_s, progress=say, local=local)
     frames: dict[str, object] = {}
     screenshots: dict[str, str] = {}
     try:

@@ -15,7 +15,7 @@ and :class:`TargetExplosions` -> state the view reads. Beside DIS, each host kee
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +34,7 @@ from dynfx.exercise.targets import Target
 from dynfx.explosions.form import ExplodableForm
 from dynfx.net.faulty import FaultyTransport
 from dynfx.net.pump import Pump
-from dynfx.net.udp import TransportConfig, UdpTransport
+from dynfx.net.udp import UdpTransport
 from dynfx.netsim.faults import FaultInjector, FaultSpec
 from dynfx.sansio import Addr
 from dynfx.terrain.events import Changed, Detonated, Reconciled
@@ -153,14 +153,7 @@ class ExerciseHost:
         self.tracker = StatusTracker(self.name, self.engine.matrix, self.since_start, pid=pid)
         self.status_path = status
         self._status_due = -1e18
-        inner = UdpTransport(
-            TransportConfig(
-                "unicast",
-                self.address,
-                tuple(p for p in plan.peers() if p != self.address),
-                tap=plan.tap,
-            )
-        )
+        inner = UdpTransport(plan.transport_config(self.name))
         self.transport = FaultyTransport(
             inner,
             self.faults,
@@ -173,6 +166,9 @@ class ExerciseHost:
         self.reconciled_at: list[float] = []
         self.catch_up: dict[str, float] = {}
         self.last_change = 0.0  # when the terrain last changed here (a Create/Modify or Deletion)
+        #: told of every datagram this host sends or hears (``addr``: its own address when it
+        #: sent it): the view's capture on a LAN, where no tap is in a peer list
+        self.heard: Callable[[bytes, Addr], None] | None = None
 
     def since_start(self) -> float:
         """Seconds since the exercise's start on the wall clock (the status files' clock)."""
@@ -218,6 +214,8 @@ class ExerciseHost:
         return self.tracker.snapshot(firing=e.firing, in_flight=e.flight is not None)
 
     def _observe(self, data: bytes, addr: Addr, now: float) -> None:
+        if self.heard is not None:
+            self.heard(data, addr)
         for item in decode_datagram(data):
             if (
                 isinstance(item, Decoded)

@@ -27,7 +27,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,9 +47,10 @@ from dynfx.exercise.convergence import (
 )
 from dynfx.exercise.host import ExerciseHost
 from dynfx.exercise.plan import SITE, TERRAIN_MANAGER_HOST, ExercisePlan
-from dynfx.exercise.report import traffic_summary, write_report
+from dynfx.exercise.report import Datagram, traffic_summary, write_report
 from dynfx.exercise.verdict import Gathered, report_doc
 from dynfx.explosions.form import ExplodableForm
+from dynfx.sansio import Addr
 
 SETTLE_S = 8.0
 STOP_TIMEOUT_S = 10.0
@@ -76,17 +77,23 @@ class Exercise:
     progress: Any = None  # callable(str) for progress lines
     processes: list[Process] = field(default_factory=list)
     max_wait_s: float = MAX_WAIT_S  # past the settle time, waiting for convergence
+    #: the hosts this machine starts (None: all); the others run with ``--role`` elsewhere
+    local: frozenset[str] | None = None
 
     def __post_init__(self) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
         (self.out / "hosts").mkdir(exist_ok=True)
         self.plan_path = self.plan.save(self.out / "plan.json")
-        self.t0 = time.monotonic()
-        self.epoch = time.time()
-        self.tap = CaptureTap(self.plan.tap, self.t0)
+        self.epoch = time.time() if self.plan.epoch is None else self.plan.epoch
+        self.t0 = time.monotonic() - (time.time() - self.epoch)
         self.host = ExerciseHost(
             self.plan, "view", 0, self.forms, clock=self.elapsed, epoch=self.epoch
         )
+        self.tap: CaptureTap | HeardTap
+        if self.plan.lan:
+            self.tap = self.host.heard = HeardTap(self.plan, self.t0)
+        else:
+            self.tap = CaptureTap(self.plan.tap, self.t0)
         self._late_started = False
         self._stopped_firing = False
         self._done = False
@@ -100,86 +107,18 @@ class Exercise:
         self.convergence: dict[str, Any] = {}
         self.faults_done: list[dict[str, Any]] = []
         self.ended_at: float | None = None
-        self.processes = [self._terrain_manager()] + [
-            self._player(i) for i in range(self.plan.players)
-        ]
+        self.processes = host_processes(self.plan, self.out)
         for p in self.processes[:-1] if self.plan.players > 0 else self.processes:
-            self._start(p)
+            if self.is_local(p.name):
+                self._start(p)
         if self.plan.players == 0:
             self._late_started = True
 
+    def is_local(self, name: str) -> bool:
+        """Whether this machine starts host ``name`` (else a ``--role`` run does, elsewhere)."""
+        return self.local is None or name in self.local
+
     # ----- processes ------------------------------------------------------------------------
-    def _terrain_manager(self) -> Process:
-        addr, port = self.plan.terrain_manager
-        argv = [
-            sys.executable,
-            "-m",
-            "dynfx",
-            "terrain-manager",
-            "--headless",
-            "--site",
-            str(SITE),
-            "--host",
-            str(TERRAIN_MANAGER_HOST),
-            "--bind",
-            f"{addr}:{port}",
-            "--exercise",
-            str(self.plan.exercise_id),
-            "--protocol-version",
-            str(self.plan.protocol_version),
-            "--db",
-            str(self.out / "terrain.sqlite"),
-            "--dump-matrix",
-            str(self.out / "hosts" / "terrain-manager.json"),
-            "--tap",
-            "{}:{}".format(*self.plan.tap),
-            "--status",
-            str(self._status_path(TERRAIN_MANAGER)),
-        ]
-        plan = self.plan
-        if plan.loss or plan.duplication or plan.reorder:  # faults on its receive side too
-            argv += ["--loss", repr(plan.loss), "--duplication", repr(plan.duplication)]
-            argv += ["--reorder", repr(plan.reorder), "--fault-seed", str(plan.seed * 1000 + 1)]
-        if plan.partition is not None and plan.partition[0] == TERRAIN_MANAGER:
-            argv += ["--partition", f"{plan.partition[1]!r}:{plan.partition[2]!r}"]
-        if self.plan.ground_file is not None:  # the same ground bits as every other host
-            argv += ["--terrain", self.plan.ground_file]
-        else:
-            argv += ["--terrain", "flat", "--origin", *(repr(v) for v in self.plan.origin)]
-        for a, p in self.plan.peers():
-            if (a, p) != (addr, port):
-                argv += ["--peer", f"{a}:{p}"]
-        return Process(
-            "terrain-manager",
-            argv,
-            self.out / "hosts" / "terrain-manager.json",
-            self.out / "hosts" / "terrain-manager.log",
-        )
-
-    def _player(self, i: int) -> Process:
-        summary = self.out / "hosts" / f"player-{i + 1}.json"
-        return Process(
-            f"player-{i + 1}",
-            [
-                sys.executable,
-                "-m",
-                "dynfx",
-                "exercise-host",
-                str(self.plan_path),
-                "--index",
-                str(i),
-                "--summary",
-                str(summary),
-                "--status",
-                str(self._status_path(f"player-{i + 1}")),
-            ],
-            summary,
-            self.out / "hosts" / f"player-{i + 1}.log",
-        )
-
-    def _status_path(self, name: str) -> Path:
-        return self.out / "hosts" / f"{name}.status.json"
-
     def _start(self, p: Process, again: bool = False) -> None:
         log = p.log.open("ab" if again else "wb")
         env = dict(os.environ, DYNFX_EXERCISE_T0=repr(self.epoch))
@@ -229,9 +168,11 @@ class Exercise:
         left by a killed process, or none yet, is None)."""
 
         def status(p: Process) -> HostStatus | None:
+            if not self.is_local(p.name):  # written by its --role run, into the shared folder
+                return read_status(status_path(self.out, p.name))
             if p.popen is None or p.popen.poll() is not None:
                 return None
-            return read_status(self._status_path(p.name), pid=p.popen.pid)
+            return read_status(status_path(self.out, p.name), pid=p.popen.pid)
 
         hosts = {p.name: status(p) for p in self.processes[1:]}
         hosts[self.host.name] = self.host.status()
@@ -264,7 +205,8 @@ class Exercise:
                 )
         if not self._late_started and now >= self.plan.late_join_at:
             self._late_started = True
-            self._start(self.processes[-1])
+            if self.is_local(self.processes[-1].name):
+                self._start(self.processes[-1])
         self._inject(now)
         end = self.plan.duration_s + self.settle_s
         if now < end or now - self._checked_at < STATUS_PERIOD_S:
@@ -328,6 +270,9 @@ class Exercise:
 
     # ----- the end --------------------------------------------------------------------------
     def stop(self) -> None:
+        stopped_at = time.time()
+        if self.local is not None:  # the --role hosts stop when they see it, and write their part
+            stop_path(self.out).write_text(json.dumps({"at": stopped_at}))
         for p in self.processes:
             if p.popen is not None and p.popen.poll() is None:
                 p.popen.send_signal(signal.SIGTERM)
@@ -340,9 +285,18 @@ class Exercise:
             except subprocess.TimeoutExpired:
                 p.popen.kill()
                 p.popen.wait()
+        self._await_remote_summaries(stopped_at, until)
         self.tap.poll(0.2)
         self.host.close()
         self.tap.close()
+
+    def _await_remote_summaries(self, since: float, until: float) -> None:
+        """Wait (until ``until``, monotonic) for each ``--role`` host's summary written after
+        ``since``; one that does not come is missing from the report, which names it."""
+        remote = [p.summary for p in self.processes if not self.is_local(p.name)]
+        while remote and time.monotonic() < until:
+            remote = [s for s in remote if not (s.is_file() and s.stat().st_mtime >= since)]
+            time.sleep(0.1)
 
     def report(self, frames: dict[str, Any], screenshots: dict[str, str]) -> dict[str, Any]:
         """Collect every host's summary and the capture; write the report, pcap and plots.
@@ -366,6 +320,131 @@ class Exercise:
         doc = report_doc(self.plan, self.settle_s, gathered, traffic, frames, screenshots)
         write_report(doc, self.out)
         return doc
+
+
+def status_path(out: Path, name: str) -> Path:
+    """Where host ``name`` rewrites its status (:mod:`dynfx.exercise.convergence`)."""
+    return out / "hosts" / f"{name}.status.json"
+
+
+def stop_path(out: Path) -> Path:
+    """The file the view writes when the exercise ends: every ``--role`` host then stops."""
+    return out / "hosts" / "stop.json"
+
+
+def terrain_manager_process(plan: ExercisePlan, out: Path) -> Process:
+    """The terrain manager's command line: its address, the plan's faults on its receive side,
+    its recorder and status file in ``out``, and its transport (peer list and tap, or a LAN)."""
+    addr, port = plan.terrain_manager
+    hosts = out / "hosts"
+    argv = [sys.executable, "-m", "dynfx", "terrain-manager", "--headless",
+            "--site", str(SITE), "--host", str(TERRAIN_MANAGER_HOST), "--bind", f"{addr}:{port}",
+            "--port", str(port), "--exercise", str(plan.exercise_id),
+            "--protocol-version", str(plan.protocol_version), "--db", str(out / "terrain.sqlite"),
+            "--dump-matrix", str(hosts / "terrain-manager.json"),
+            "--status", str(status_path(out, TERRAIN_MANAGER))]  # fmt: skip
+    if plan.loss or plan.duplication or plan.reorder:  # faults on its receive side too
+        argv += ["--loss", repr(plan.loss), "--duplication", repr(plan.duplication)]
+        argv += ["--reorder", repr(plan.reorder), "--fault-seed", str(plan.seed * 1000 + 1)]
+    if plan.partition is not None and plan.partition[0] == TERRAIN_MANAGER:
+        argv += ["--partition", f"{plan.partition[1]!r}:{plan.partition[2]!r}"]
+    if plan.ground_file is not None:  # the same ground bits as every other host
+        argv += ["--terrain", plan.ground_file]
+    else:
+        argv += ["--terrain", "flat", "--origin", *(repr(v) for v in plan.origin)]
+    if plan.lan:
+        argv += ["--transport", plan.transport, "--broadcast", plan.broadcast_address,
+                 "--group", plan.multicast_group]  # fmt: skip
+    else:
+        argv += ["--tap", "{}:{}".format(*plan.tap)]
+        for a, p in plan.peers():
+            if (a, p) != (addr, port):
+                argv += ["--peer", f"{a}:{p}"]
+    return Process("terrain-manager", argv, hosts / "terrain-manager.json",
+                   hosts / "terrain-manager.log")  # fmt: skip
+
+
+def player_process(plan: ExercisePlan, plan_path: Path, out: Path, i: int) -> Process:
+    """Player ``i``'s command line: the hidden ``dynfx exercise-host`` on the written plan."""
+    name = f"player-{i + 1}"
+    summary = out / "hosts" / f"{name}.json"
+    argv = [sys.executable, "-m", "dynfx", "exercise-host", str(plan_path), "--index", str(i),
+            "--summary", str(summary), "--status", str(status_path(out, name))]  # fmt: skip
+    return Process(name, argv, summary, out / "hosts" / f"{name}.log")
+
+
+def host_processes(plan: ExercisePlan, out: Path) -> list[Process]:
+    """The terrain manager, then every player (the last one joins late)."""
+    plan_path = out / "plan.json"
+    return [terrain_manager_process(plan, out)] + [
+        player_process(plan, plan_path, out, i) for i in range(plan.players)
+    ]
+
+
+def run_role(
+    plan: ExercisePlan, plan_path: Path, name: str, stop: Callable[[], bool], say: Any = None
+) -> int:
+    """Start host ``name`` of a written plan on this machine (``dynfx exercise --role``) at its
+    time (the plan's epoch; the late joiner later), and stop it when the view writes the stop
+    file in the plan's folder, when ``stop()`` (SIGTERM, SIGINT), or at the latest time the
+    exercise can end.
+    Its status, summary and log go to the plan's ``hosts`` folder. Returns its exit status."""
+    out = plan_path.parent
+    (out / "hosts").mkdir(exist_ok=True)
+    processes = {p.name: p for p in host_processes(plan, out)}
+    proc = processes[name]
+    epoch = time.time() if plan.epoch is None else plan.epoch
+    late = plan.players > 0 and name == f"player-{plan.players}"
+    start_at = epoch + (plan.late_join_at if late else 0.0)
+    end_at = epoch + plan.duration_s + plan.settle_s + MAX_WAIT_S + STOP_TIMEOUT_S
+    while not stop() and time.time() < start_at:
+        time.sleep(min(0.05, max(0.0, start_at - time.time())))
+    if stop():
+        return 0
+    with proc.log.open("wb") as log:
+        env = dict(os.environ, DYNFX_EXERCISE_T0=repr(epoch))
+        popen = subprocess.Popen(proc.argv, stdout=log, stderr=subprocess.STDOUT, env=env)
+        if say is not None:
+            say(f"{time.time() - epoch:6.1f} s  {name} started (pid {popen.pid}); log {proc.log}")
+        while not stop() and popen.poll() is None and time.time() < end_at:
+            if stop_path(out).is_file() and stop_path(out).stat().st_mtime >= start_at:
+                break
+            time.sleep(0.1)
+        if popen.poll() is None:
+            popen.send_signal(signal.SIGTERM)
+        try:
+            rc = popen.wait(timeout=STOP_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            popen.kill()
+            rc = popen.wait()
+    return 0 if rc in (0, -signal.SIGTERM) else rc
+
+
+class HeardTap:
+    """The capture on a LAN: every datagram the view's host sends or hears (every broadcast or
+    multicast datagram of the exercise, and the replies to the view; replies to the other hosts
+    go to them alone, as on any switched LAN). The view's host calls it; it binds nothing."""
+
+    def __init__(self, plan: ExercisePlan, t0: float) -> None:
+        self.own = plan.view
+        self.wire: Addr = (
+            (plan.broadcast_address, plan.port)
+            if plan.transport == "broadcast"
+            else (plan.multicast_group, plan.port)
+        )
+        self.t0 = t0
+        self.datagrams: list[Datagram] = []
+
+    def __call__(self, data: bytes, addr: Addr) -> None:
+        src, dst = (self.own, self.wire) if addr == self.own else (addr, self.own)
+        self.datagrams.append(Datagram(time.monotonic() - self.t0, src, dst, data))
+
+    def poll(self, timeout: float = 0.0) -> int:
+        """Nothing to read: the view's host hands every datagram over as it comes."""
+        return 0
+
+    def close(self) -> None:
+        """Nothing to close: it binds no socket."""
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:

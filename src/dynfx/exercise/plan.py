@@ -15,6 +15,7 @@ from typing import Any
 
 from dynfx.errors import UserError
 from dynfx.exercise.targets import Target
+from dynfx.net.udp import TransportConfig
 from dynfx.sansio import Addr
 from dynfx.terrain.frame import ORIGIN
 from dynfx.terrain.world import World
@@ -58,6 +59,11 @@ class ExercisePlan:
         None  # SIGKILL the terrain manager, restart it from its recorder
     )
     restart_player_at: float | None = None  # SIGKILL player-1, start it afresh (empty terrain)
+    # across machines (docs/exercise.md, "Across machines"): a host name's own IPv4 address
+    # (terrain-manager, player-N, view), in place of its address_base offset
+    addresses: dict[str, str] = field(default_factory=dict)
+    settle_s: float = 8.0  # after the firing, for reconciliation (a --role host's deadline)
+    epoch: float | None = None  # the exercise's start, Unix time; None: when the exercise starts
 
     def world(self) -> World:
         """The exercise's world: the saved ground, or level ground at the origin."""
@@ -104,6 +110,18 @@ class ExercisePlan:
             raise UserError(
                 f"--address-base must be an IPv4 address, got {self.address_base!r}"
             ) from None
+        for name, address in self.addresses.items():
+            if name not in self.host_names():
+                raise UserError(
+                    f"--address {name}={address}: no host {name!r} "
+                    f"(the hosts are {', '.join(self.host_names())})"
+                )
+            try:
+                ipaddress.IPv4Address(address)
+            except ValueError:
+                raise UserError(
+                    f"--address {name}={address}: expected an IPv4 address such as 10.0.0.2"
+                ) from None
         if self.transport == "unicast" and not base.is_loopback:
             raise UserError(
                 f"--address-base {base} is not a 127.0.0.0/8 address: unicast exercises on one machine "
@@ -117,26 +135,54 @@ class ExercisePlan:
     def late_join_at(self) -> float:
         return 0.4 * self.duration_s if self.late_join_s is None else self.late_join_s
 
-    def _address(self, offset: int) -> str:
+    def _address(self, name: str, offset: int) -> str:
+        """Host ``name``'s address: its own in ``addresses``, else ``address_base`` + ``offset``."""
+        if name in self.addresses:
+            return self.addresses[name]
         return str(ipaddress.IPv4Address(self.address_base) + offset)
 
     @property
     def terrain_manager(self) -> Addr:
-        return (self._address(0), self.port)
+        return (self._address("terrain-manager", 0), self.port)
 
     def player(self, index: int) -> Addr:
         """Address of player ``index`` (0-based); the last player is the late joiner."""
-        return (self._address(1 + index), self.port)
+        return (self._address(f"player-{index + 1}", 1 + index), self.port)
 
     @property
     def view(self) -> Addr:
         """The battlefield view: a passive host that draws everything it hears."""
-        return (self._address(1 + self.players), self.port)
+        return (self._address("view", 1 + self.players), self.port)
 
     @property
     def tap(self) -> Addr:
-        """The capture tap: hears every datagram (it is in every peer list) and writes the pcap."""
-        return (self._address(2 + self.players), self.port)
+        """The capture tap: hears every datagram (it is in every peer list) and writes the pcap.
+        On a LAN (broadcast, multicast) the view's own socket is the tap: see :meth:`lan`."""
+        return (self._address("tap", 2 + self.players), self.port)
+
+    @property
+    def lan(self) -> bool:
+        """Whether the hosts broadcast or multicast (a LAN) rather than send to peer lists."""
+        return self.transport != "unicast"
+
+    def address_of(self, name: str) -> Addr:
+        """The address of host ``name`` (as :meth:`host_names` calls it)."""
+        if name == "terrain-manager":
+            return self.terrain_manager
+        if name == "view":
+            return self.view
+        return self.player(int(name.removeprefix("player-")) - 1)
+
+    def transport_config(self, name: str) -> TransportConfig:
+        """The UDP transport of host ``name``: its peer list and the tap (unicast), or the
+        broadcast address or multicast group, bound to its own address (echoes suppressed)."""
+        own = self.address_of(name)
+        if not self.lan:
+            peers = tuple(p for p in self.peers() if p != own)
+            return TransportConfig("unicast", own, peers, tap=self.tap)
+        return TransportConfig(
+            self.transport, own, broadcast=self.broadcast_address, group=self.multicast_group
+        )
 
     def host_id(self, role: str, index: int = 0) -> int:
         if role == "terrain-manager":
@@ -185,6 +231,7 @@ class ExercisePlan:
     def from_json(cls, d: dict[str, Any]) -> ExercisePlan:
         d = dict(d)
         d["targets"] = tuple(Target.from_json(t) for t in d.get("targets", []))
+        d["addresses"] = {str(k): str(v) for k, v in d.get("addresses", {}).items()}
         if "origin" in d:
             d["origin"] = tuple(float(v) for v in d["origin"])
         if d.get("partition") is not None:

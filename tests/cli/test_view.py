@@ -1,4 +1,5 @@
-"""``dynfx view``: a headless run that hears Entity States over 127.0.0.1, and bad input."""
+"""``dynfx view``: a headless run that hears Entity States over 127.0.0.1, the 3D view offscreen
+over 127.0.0.1, and bad input."""
 
 from __future__ import annotations
 
@@ -64,3 +65,35 @@ def test_a_bad_mapping_file_is_one_line_and_exit_2(
         "view", "--headless", "--terrain", "flat", "--bind", "127.0.0.1:0", "--models", str(bad)
     )
     one_line_error(r, "--models", "'x'")
+
+
+@pytest.mark.gl
+def test_the_3d_view_runs_offscreen_and_dumps_what_it_heard(tmp_path: Path) -> None:
+    port, shot, dump, frame = free_port(), tmp_path / "view.png", tmp_path / "e.json", Frame()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dynfx", "view", "--offscreen", "--frames", "40", "--size",
+         "320x180", "--screenshot", str(shot), "--terrain", "flat", "--bind",
+         f"127.0.0.1:{port}", "--dump-entities", str(dump)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    pdu = EntityState(
+        entity_id=(5, 6, 8),
+        entity_type=(1, 2, 225, 20, 0, 0, 0),
+        location=frame.point_to_ecef((300.0, 400.0, 150.0)),
+        marking="HELO",
+        dead_reckoning=DeadReckoning(algorithm=DeadReckoningAlgorithm.STATIC),
+    )
+    data = encode_pdu(pdu, Header(exercise_id=1))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for _ in range(300):  # at most 30 s; the view ends after its 40 frames
+            if proc.poll() is not None:
+                break
+            s.sendto(data, ("127.0.0.1", port))
+            time.sleep(0.1)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err[-2000:]
+    assert shot.stat().st_size > 0
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["role"] == "view" and summary["pdus"]["entity_state"] >= 1
+    (e,) = json.loads(dump.read_text())["entities"]
+    assert e["marking"] == "HELO" and e["model"] == "helicopter"

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from dynfx.net.udp import TransportConfig
+    from dynfx.viewer.options import ViewerOptions
 
 HELP = "a stealth viewer: every entity heard on the exercise, dead-reckoned (sends nothing)"
 
@@ -57,6 +58,19 @@ def _listening(args: argparse.Namespace) -> TransportConfig:
     return transport_from_args(args)
 
 
+def _viewer_options(args: argparse.Namespace) -> ViewerOptions:
+    """The shell's options of the 3D view; one line when the viewer extra is not installed."""
+    from dynfx.errors import UserError
+
+    try:
+        from dynfx.viewer.shell import options_from_args
+    except ImportError:  # pragma: no cover - viewer extra not installed
+        raise UserError(
+            "the 3D view needs the viewer extra (Panda3D): run with --headless"
+        ) from None
+    return options_from_args(args)
+
+
 def run(args: argparse.Namespace) -> int:
     from dynfx.cli._common import StopFlag, check_common, world_from_args, write_json
     from dynfx.errors import UserError
@@ -71,15 +85,20 @@ def run(args: argparse.Namespace) -> int:
     dump = args.dump_entities
     if dump is not None and not dump.parent.is_dir():
         raise UserError(f"--dump-entities {dump}: folder {dump.parent} does not exist")
-    if not args.headless:
-        raise UserError("the 3D stealth view is not built yet: run it with --headless")
     models = ModelMapping.from_file(args.models)  # a bad file fails before a socket opens
     world = world_from_args(args)
+    options = None if args.headless else _viewer_options(args)
     engine = EntityListener(args.exercise, wall=time.time, limit=args.max_entities)
     transport = UdpTransport(_listening(args))
-    stop = StopFlag()
+    pump = Pump(engine, transport)
     try:
-        Pump(engine, transport).run(args.duration, stop)
+        if options is None:
+            pump.run(args.duration, StopFlag())
+        else:
+            from dynfx.viewer.shell import run_tool
+            from dynfx.viewer.stealth import LiveFeed, StealthTool
+
+            run_tool(StealthTool(engine, LiveFeed(pump), world, models, args.duration), options)
     except KeyboardInterrupt:
         pass
     finally:

@@ -1,0 +1,159 @@
+"""Stealth view benchmark: ``dynfx view``'s 3D view with 1,000 dead-reckoned entities, each
+updating at 5 Hz, beside the same scene with no entities, in the same run. Prints one JSON
+document.
+
+One offscreen viewer (the shell's fixed clock, every frame waited for: ``finish_frames``) runs the
+:class:`dynfx.viewer.stealth.StealthTool` over the flat world, its eye fixed over the entities'
+3 km box. The first ``--frames`` frames (after ``--warmup``) have no entities: the baseline
+(terrain, sky, HUD). Then a feed starts: ``--entities`` Entity State PDUs, each entity on a
+straight line at 10-60 m/s (dead reckoning FPW, algorithm 2), one update every 0.2 s per entity
+(staggered), encoded before the run and heard in process by the view's listener as datagrams
+(decoding in the network phase); after ``--warmup`` frames that make the nodes, the next
+``--frames`` frames are timed. Median and p95 frame time of each, their ratio (target: p95 no
+more than 1.5x the empty scene), and each phase's median. ``machine``: CPU model, cores, load.
+
+    .venv/bin/python bench/bench_view.py [--entities N] [--frames N] [--size WxH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+from typing import Any
+
+import numpy as np
+
+from common import machine
+
+RATE_HZ = 5.0
+FRAME_RATE = 30.0
+BOX_M = 3000.0
+
+
+def entity_updates(n: int, seconds: float, seed: int = 5) -> list[tuple[float, bytes]]:
+    """(time, datagram) of every update of ``n`` entities over ``seconds``, in time order."""
+    from dynfx.dis import (
+        DeadReckoning,
+        DeadReckoningAlgorithm,
+        EntityState,
+        Header,
+        encode_pdu,
+    )
+    from dynfx.terrain.frame import Frame
+
+    rng = np.random.default_rng(seed)
+    frame = Frame()
+    start = rng.uniform(0.0, BOX_M, (n, 2))
+    heading = rng.uniform(0.0, 2 * math.pi, n)
+    speed = rng.uniform(10.0, 60.0, n)
+    phase = rng.uniform(0.0, 1.0 / RATE_HZ, n)
+    kinds = [(1, 1, 225, 1, 1, 3, 0), (1, 2, 225, 20, 0, 0, 0), (1, 2, 225, 1, 0, 0, 0)]
+    out: list[tuple[float, bytes]] = []
+    for k in range(int(seconds * RATE_HZ) + 1):
+        for i in range(n):
+            t = phase[i] + k / RATE_HZ
+            v_enu = (speed[i] * math.sin(heading[i]), speed[i] * math.cos(heading[i]), 0.0)
+            alt = 0.0 if i % 3 == 0 else 300.0
+            p = (start[i, 0] + v_enu[0] * t, start[i, 1] + v_enu[1] * t, alt)
+            pdu = EntityState(
+                entity_id=(1, 1, i + 1),
+                entity_type=kinds[i % 3],
+                location=frame.point_to_ecef(p),
+                linear_velocity=tuple(frame.vec_to_ecef(v_enu)),
+                marking=f"E{i + 1}",
+                dead_reckoning=DeadReckoning(algorithm=DeadReckoningAlgorithm.FPW),
+            )
+            out.append((t, encode_pdu(pdu, Header(exercise_id=1))))
+    out.sort(key=lambda u: u[0])
+    return out
+
+
+class SyntheticFeed:
+    """The pre-encoded updates, heard from shell time ``start`` on (the listener's clock is
+    the shell's time less ``start``)."""
+
+    def __init__(self, listener: Any, updates: list[tuple[float, bytes]], start: float) -> None:
+        self.listener, self.updates, self.start, self.next = listener, updates, start, 0
+
+    def pump(self, t: float) -> None:
+        now = self.now(t)
+        while self.next < len(self.updates) and self.updates[self.next][0] <= now:
+            self.listener.receive_datagram(self.updates[self.next][1], ("127.0.0.1", 3000), now)
+            self.next += 1
+
+    def now(self, t: float) -> float:
+        return t - self.start
+
+
+def summary(frames: list[dict[str, Any]]) -> dict[str, Any]:
+    times = sorted(f["frame_ms"] for f in frames)
+    phases = ("network", "simulate", "sync", "draw")
+    return {
+        "frames": len(times),
+        "entities": frames[-1]["counts"].get("entities", 0),
+        "median_ms": round(statistics.median(times), 2),
+        "p95_ms": round(times[int(0.95 * (len(times) - 1))], 2),
+        "phase_median_ms": {
+            p: round(statistics.median(f[f"{p}_ms"] for f in frames), 2) for p in phases
+        },
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--entities", type=int, default=1000)
+    ap.add_argument("--frames", type=int, default=30, help="frames timed per scene")
+    ap.add_argument("--warmup", type=int, default=5)
+    ap.add_argument("--size", default="640x360")
+    args = ap.parse_args()
+    from dynfx.terrain.entities import EntityListener
+    from dynfx.terrain.world import World
+    from dynfx.viewer.entity_models import ModelMapping
+    from dynfx.viewer.eye import EyeState
+    from dynfx.viewer.shell import ViewerOptions, run_tool
+    from dynfx.viewer.stealth import StealthTool
+
+    w, h = (int(v) for v in args.size.split("x"))
+    empty_frames = args.warmup + args.frames
+    start = empty_frames / FRAME_RATE
+    seconds = (args.warmup + args.frames + 2) / FRAME_RATE
+    updates = entity_updates(args.entities, seconds)
+    listener = EntityListener(1, wall=lambda: 0.0, limit=args.entities)
+    tool = StealthTool(
+        listener, SyntheticFeed(listener, updates, start), World.flat(), ModelMapping()
+    )
+    tool.framed = True  # one fixed eye for both scenes, over the entities' box
+    tool.eye.state = EyeState(pos=(BOX_M / 2, -1500.0, 1800.0), heading=0.0, pitch=-35.0)
+    options = ViewerOptions(
+        offscreen=True,
+        frames=2 * empty_frames,
+        size=(w, h),
+        frame_rate=FRAME_RATE,
+        finish_frames=True,
+    )
+    run_tool(tool, options)
+    frames = tool.app.stats.frames
+    empty = summary(frames[args.warmup : empty_frames])
+    busy = summary(frames[empty_frames + args.warmup :])
+    print(
+        json.dumps(
+            {
+                "bench": "view",
+                "size": [w, h],
+                "updates_per_s": args.entities * RATE_HZ,
+                "empty_scene": empty,
+                "entities_scene": busy,
+                "p95_ratio": round(busy["p95_ms"] / empty["p95_ms"], 2),
+                "median_ratio": round(busy["median_ms"] / empty["median_ms"], 2),
+                "target_p95_ratio": 1.5,
+                "machine": machine(),
+            },
+            indent=1,
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

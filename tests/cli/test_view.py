@@ -67,6 +67,34 @@ def test_a_bad_mapping_file_is_one_line_and_exit_2(
     one_line_error(r, "--models", "'x'")
 
 
+@pytest.mark.parametrize(
+    ("options", "names"),
+    [
+        (("--terrain-manager", "1:1"), "--terrain-manager-addr"),  # unicast: nowhere to ask
+        (("--terrain-manager-addr", "127.0.0.1:3000"), "--terrain-manager S:H"),
+        (("--terrain-manager", "1"), "SITE:HOST"),
+    ],
+)
+def test_bad_terrain_manager_options_are_one_line_and_exit_2(
+    cli: Callable[..., Any], one_line_error: Callable[..., str], options: Any, names: str
+) -> None:
+    r = cli("view", "--headless", "--terrain", "flat", "--bind", "127.0.0.1:0", *options)
+    one_line_error(r, names)
+
+
+def test_a_view_without_a_terrain_manager_dumps_an_empty_matrix(
+    tmp_path: Path, cli: Callable[..., Any]
+) -> None:
+    matrix = tmp_path / "matrix.json"
+    r = cli(
+        "view", "--headless", "--terrain", "flat", "--bind", "127.0.0.1:0", "--duration", "0",
+        "--dump-matrix", str(matrix),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert json.loads(matrix.read_text())["hosts"] == []
+    assert "pdus_out" not in json.loads(r.stdout.splitlines()[-1])  # it sent nothing
+
+
 @pytest.mark.gl
 def test_the_3d_view_runs_offscreen_and_dumps_what_it_heard(tmp_path: Path) -> None:
     port, shot, dump, frame = free_port(), tmp_path / "view.png", tmp_path / "e.json", Frame()

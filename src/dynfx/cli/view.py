@@ -11,9 +11,15 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from dynfx.net.udp import TransportConfig
+    from dynfx.sansio import Addr
+    from dynfx.terrain.entities import EntityListener
+    from dynfx.terrain.world import World
     from dynfx.viewer.options import ViewerOptions
 
-HELP = "a stealth viewer: every entity heard on the exercise, dead-reckoned (sends nothing)"
+HELP = (
+    "a stealth viewer: every entity heard on the exercise, dead-reckoned; in step with the "
+    "terrain manager (sends only Request ID / Object)"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,19 +49,65 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help=f"entities kept, least recently heard evicted (default {DEFAULT_VIEW_LIMIT})",
     )
+    g.add_argument(
+        "--terrain-manager",
+        metavar="S:H",
+        help="its simulation address: keep its craters and wrecks (Request ID / Object)",
+    )
+    g.add_argument(
+        "--terrain-manager-addr",
+        metavar="ADDR:PORT",
+        help="where it listens: requests go there, terrain PDUs only from there "
+        "(default: learnt from its Reply ID)",
+    )
+    g.add_argument("--reconcile-interval", type=float, default=60.0, metavar="SECONDS")
     add_grid_view_arguments(parser)
 
 
-def _listening(args: argparse.Namespace) -> TransportConfig:
-    """The transport options as the other tools read them; a unicast view needs no --peer,
-    since it only listens."""
+def _listening(args: argparse.Namespace, tm_addr: Addr | None) -> TransportConfig:
+    """The transport options as the other tools read them; a unicast view needs no --peer: it
+    only listens, and its requests go to the terrain manager's address."""
     from dynfx.cli._common import transport_from_args
+    from dynfx.errors import UserError
     from dynfx.net.udp import TransportConfig, parse_addr
 
     if args.transport == "unicast" and not args.peer:
+        if args.terrain_manager and tm_addr is None:
+            raise UserError(
+                "a unicast view in step with --terrain-manager needs --terrain-manager-addr "
+                "ADDR:PORT (or --peer) to send its requests to"
+            )
         bind = parse_addr(args.bind, "--bind", args.port) if args.bind else ("0.0.0.0", args.port)
         return TransportConfig("unicast", bind)
     return transport_from_args(args)
+
+
+def _engine(args: argparse.Namespace, world: World, tm_addr: Addr | None) -> EntityListener:
+    """The listener, or with --terrain-manager the listener that keeps the host matrix too."""
+    from dynfx.cli._common import parse_host_key
+    from dynfx.errors import UserError
+    from dynfx.terrain.entities import EntityListener
+    from dynfx.terrain.player import PlayerConfig
+    from dynfx.terrain.view_engine import NO_ADDRESS, ViewEngine
+
+    if args.terrain_manager is None:
+        if tm_addr is not None:
+            raise UserError("--terrain-manager-addr needs --terrain-manager S:H")
+        return EntityListener(args.exercise, wall=time.time, limit=args.max_entities)
+    if not args.reconcile_interval > 0:
+        raise UserError(f"--reconcile-interval must be > 0 seconds, got {args.reconcile_interval}")
+    config = PlayerConfig(
+        *NO_ADDRESS,
+        parse_host_key(args.terrain_manager, "--terrain-manager"),
+        exercise_id=args.exercise,
+        protocol_version=args.protocol_version,
+        max_datagram=args.max_datagram,
+        terrain_manager_addr=tm_addr,
+        reconcile_interval=args.reconcile_interval,
+    )
+    return ViewEngine(
+        config, wall=time.time, limit=args.max_entities, frame=world.frame, ground=world.ground
+    )
 
 
 def _viewer_options(args: argparse.Namespace) -> ViewerOptions:
@@ -75,8 +127,9 @@ def run(args: argparse.Namespace) -> int:
     from dynfx.cli._common import StopFlag, check_common, world_from_args, write_json
     from dynfx.errors import UserError
     from dynfx.net.pump import Pump
-    from dynfx.net.udp import UdpTransport
-    from dynfx.terrain.entities import EntityListener
+    from dynfx.net.udp import UdpTransport, parse_addr
+    from dynfx.terrain.matrix import HostMatrix
+    from dynfx.terrain.view_engine import ViewEngine
     from dynfx.viewer.entity_models import ModelMapping
 
     check_common(args)
@@ -88,8 +141,13 @@ def run(args: argparse.Namespace) -> int:
     models = ModelMapping.from_file(args.models)  # a bad file fails before a socket opens
     world = world_from_args(args)
     options = None if args.headless else _viewer_options(args)
-    engine = EntityListener(args.exercise, wall=time.time, limit=args.max_entities)
-    transport = UdpTransport(_listening(args))
+    tm_addr = (
+        parse_addr(args.terrain_manager_addr, "--terrain-manager-addr", args.port)
+        if args.terrain_manager_addr
+        else None
+    )
+    engine = _engine(args, world, tm_addr)
+    transport = UdpTransport(_listening(args, tm_addr))
     pump = Pump(engine, transport)
     try:
         if options is None:
@@ -102,7 +160,12 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        for data, dest in engine.datagrams_to_send(time.monotonic()):
+            transport.send(data, dest)
         transport.close()
+    if args.dump_matrix is not None:  # a view without --terrain-manager holds no terrain
+        matrix = engine.matrix if isinstance(engine, ViewEngine) else HostMatrix()
+        write_json(args.dump_matrix, matrix.to_json())
     now = time.monotonic()
     engine.table.expire(now)
     entities = engine.table.to_json(now, world.frame, models.model_for)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from dynfx.dis import DeadReckoningAlgorithm, EntityState
+from dynfx.dis import DeadReckoningAlgorithm, EntityState, Header
 from dynfx.dis.bundle import DecodeError, decode_datagram
 from dynfx.dis.deadreckon import euler_to_matrix
 from dynfx.dis.deadreckon import extrapolate as dead_reckon
@@ -265,8 +265,12 @@ class EntityListener:
                 self.other_exercises += 1
             else:
                 self.pdus[item.name] += 1
-                if isinstance(item.pdu, EntityState):
-                    self._entity_state(item.pdu, now)
+                self._heard(item.header, item.pdu, addr, now)
+
+    def _heard(self, header: Header, pdu: Any, addr: Addr, now: float) -> None:
+        """One PDU of this exercise from ``addr``: an Entity State goes into the table."""
+        if isinstance(pdu, EntityState):
+            self._entity_state(pdu, now)
 
     def _entity_state(self, pdu: EntityState, now: float) -> None:
         if pdu.appearance & DEACTIVATED:

@@ -8,7 +8,7 @@ One offscreen viewer (the shell's fixed clock, every frame waited for: ``finish_
 (terrain, sky, HUD). Then a feed starts: ``--entities`` Entity State PDUs, each entity on a
 straight line at 10-60 m/s (dead reckoning FPW, algorithm 2), one update every 0.2 s per entity
 (staggered), encoded before the run and heard in process by the view's listener as datagrams
-(decoding in the network phase); after ``--warmup`` frames that make the nodes, the next
+(decoding in the network phase); after ``--warmup`` frames that fill the rows and labels, the next
 ``--frames`` frames are timed. Median and p95 frame time of each, their ratio (target: p95 no
 more than 1.5x the empty scene), and each phase's median. ``machine``: CPU model, cores, load.
 

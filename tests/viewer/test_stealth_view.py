@@ -32,7 +32,7 @@ RENDER = textwrap.dedent(
     from pathlib import Path
     from panda3d.core import Point2, Point3
     from dynfx.dis.pcap import read_capture
-    from dynfx.terrain.entities import EntityListener
+    from dynfx.terrain.entities import DAMAGE, EntityListener
     from dynfx.terrain.world import World
     from dynfx.viewer.entity_models import ModelMapping
     from dynfx.viewer.shell import ViewerOptions, run_tool
@@ -44,11 +44,14 @@ RENDER = textwrap.dedent(
         def on_exit(self):
             base = self.app.base
             spots = {}
-            for eid, node in self.nodes.items():
-                p, s = base.cam.getRelativePoint(node.root, Point3(0, 0, 1)), Point2()
+            labelled = self.label_layer.shown
+            for i, eid in enumerate(self.ids):
+                m = self.matrices[i]  # the point 1 m up the entity's own z axis
+                up = Point3(*(m[3, :3] + m[2, :3]).tolist())
+                p, s = base.cam.getRelativePoint(self.app.render, up), Point2()
                 base.camLens.project(p, s)
-                spots[node.label.node().getName() + str(eid)] = [
-                    (s[0] + 1) / 2 * 320, (1 - s[1]) / 2 * 180, node.damage]
+                spots[str(eid)] = [(s[0] + 1) / 2 * 320, (1 - s[1]) / 2 * 180,
+                                   DAMAGE[self.damage[i]], eid in labelled]
             print(json.dumps(spots))
 
     listener = EntityListener(1, wall=lambda: 0.0)
@@ -76,9 +79,11 @@ def render(tmp_path: Path, name: str, *keys: str) -> tuple[np.ndarray, dict[str,
 def test_the_capture_s_entities_are_drawn_over_the_terrain_labelled(tmp_path: Path) -> None:
     picture, spots = render(tmp_path, "labelled")
     unlabelled, same = render(tmp_path, "unlabelled", "l")  # key l: labels off
-    assert len(spots) == 2 and sorted(d for _, _, d in spots.values()) == ["destroyed", "none"]
+    assert len(spots) == 2 and sorted(d for _, _, d, _ in spots.values()) == ["destroyed", "none"]
+    assert all(labelled for *_, labelled in spots.values())  # both among the nearest
+    assert not any(labelled for *_, labelled in same.values())  # labels off
     ground = np.median(picture[60:, :], axis=(0, 1))  # the terrain fills the lower picture
-    for x, y, _ in spots.values():
+    for x, y, _, _ in spots.values():
         assert 0 <= x < SIZE[0] and 0 <= y < SIZE[1]
         i, j = int(y), int(x)
         patch = unlabelled[max(i - 4, 0) : i + 5, max(j - 4, 0) : j + 5]
@@ -126,3 +131,72 @@ def test_framing_sees_every_point() -> None:
             np.arccos(np.dot(d, to_mid) / np.linalg.norm(d) / np.linalg.norm(to_mid))
         )
         assert angle < 17.0
+
+
+def test_the_batched_poses_are_the_table_s_own() -> None:
+    """Every algorithm 0-9 (and one outside), body and world, turning or not, just heard and
+    blending or long settled: the batch gives each entity's :func:`shown_pose` within 1 mm and
+    0.01 degree."""
+    from dynfx.dis import DeadReckoning, EntityState
+    from dynfx.terrain.entities import StealthTable, shown_pose
+    from dynfx.terrain.frame import Frame
+    from dynfx.viewer.entity_models import ModelMapping
+    from dynfx.viewer.stealth import EntityRows, batch_shown_poses
+
+    rng = np.random.default_rng(12)
+    frame, table = Frame(), StealthTable()
+
+    def state(i: int, t: float) -> EntityState:
+        enu = rng.uniform(-2000.0, 2000.0, 3)
+        return EntityState(
+            entity_id=(1, 1, i),
+            location=frame.point_to_ecef(tuple(enu)),
+            orientation=tuple(rng.uniform(-1.2, 1.2, 3)),
+            linear_velocity=tuple(rng.uniform(-80.0, 80.0, 3)),
+            dead_reckoning=DeadReckoning(
+                algorithm=i % 11,  # 10: outside 0-9, static
+                linear_acceleration=tuple(rng.uniform(-5.0, 5.0, 3)),
+                angular_velocity=tuple(rng.uniform(-0.8, 0.8, 3) * (i % 4 != 0)),
+            ),
+        )
+
+    for i in range(1, 221):
+        table.update(state(i, 0.0), 0.0)
+    for i in range(1, 221, 2):  # half heard again: their corrections blend in
+        table.update(state(i, 0.0), rng.uniform(0.1, 3.0))
+    rows = EntityRows(ModelMapping())
+    for now in (0.05, 1.7, 3.2, 9.0):
+        live = rows.sync(table.entities)
+        loc, ori = batch_shown_poses(rows.rows[live], now)
+        for k, slot in enumerate(live.tolist()):
+            want_loc, want_ori = shown_pose(table.entities[rows.ids[slot]], now)
+            assert np.linalg.norm(loc[k] - want_loc) < 1e-3
+            turn = (ori[k] - np.asarray(want_ori) + np.pi) % (2 * np.pi) - np.pi
+            assert np.degrees(np.abs(turn)).max() < 0.01
+
+
+def test_labels_follow_the_nearest_and_are_remade_when_damaged() -> None:
+    from panda3d.core import NodePath, PandaNode
+
+    from dynfx.viewer.stealth import Labels
+
+    made: list[str] = []
+
+    def make(text: str, damage: str) -> PandaNode:
+        made.append(f"{text} {damage}")
+        return PandaNode(text)
+
+    labels = Labels(NodePath("render"), make)
+    labels.show({(1, 1, k): (f"E{k}", "none", (k, 0.0, 0.0), 2.0) for k in (1, 2, 3)})
+    assert len(labels.root.getChildren()) == 3 and len(made) == 3
+    labels.show(
+        {
+            (1, 1, 1): ("E1", "none", (9.0, 0.0, 0.0), 3.0),
+            (1, 1, 2): ("E2", "slight", (0, 0, 0), 1.0),
+        }
+    )
+    assert sorted(labels.shown) == [(1, 1, 1), (1, 1, 2)]  # E3 went out of the nearest
+    assert len(labels.root.getChildren()) == 2 and made[3:] == ["E2 slight"]  # E1 kept, moved
+    assert labels.shown[(1, 1, 1)][1].getPos() == (9.0, 0.0, 0.0)
+    labels.clear()
+    assert not labels.shown and not labels.root.getChildren()

@@ -5,8 +5,8 @@ over the exercise's terrain, each frame at its dead-reckoned, smoothed pose (doc
   (:mod:`dynfx.viewer.entity_models`): a land vehicle, an aircraft, a helicopter, a ship, a
   person, a munition or a box; never smaller on screen than it would look from
   :data:`APPARENT_M` metres, so that a tank is seen from the distances of an exercise;
-- its marking as a label that always faces the eye; a destroyed entity darkened, a damaged one's
-  label marked;
+- the marking of the :data:`LABELLED` nearest the eye as a label that always faces the eye; a
+  destroyed entity darkened, a damaged one's label marked;
 - the terrain of ``--terrain`` / ``--origin`` (:class:`~dynfx.viewer.terrain_node.TerrainNode`)
   under the sky (:class:`~dynfx.viewer.sky.SkyNode`), lit as the battlefield view lights it;
 - a free eye (:class:`~dynfx.viewer.eye.MouseEye`) that frames the entities when the first are
@@ -14,23 +14,33 @@ over the exercise's terrain, each frame at its dead-reckoned, smoothed pose (doc
 
 A :class:`Feed` moves datagrams into the listener once per frame: :class:`LiveFeed` from a socket
 on the wall clock, :class:`CaptureFeed` from a capture in process on the shell's clock. Drawing
-never changes the table: poses are read, batched in numpy, and copied to the scene nodes.
+never changes the table: its entries are copied into numpy rows (only those updated since the
+last frame), every pose is computed in one batch (:func:`batch_shown_poses`), and each shape's
+entities are drawn in one instanced draw (:class:`InstancedShape`); the nearest
+:data:`LABELLED` are labelled (:class:`Labels`).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from dynfx.dis.deadreckon import euler_to_matrix
+from dynfx.dis.deadreckon import euler_to_matrix, matrix_to_euler, rotation_matrices
 from dynfx.dis.pcap import Capture
 from dynfx.net.pump import Pump
-from dynfx.terrain.entities import DAMAGE, EntityId, EntityListener, marking_text, shown_pose
+from dynfx.terrain.entities import (
+    BLEND_S,
+    DAMAGE,
+    EntityId,
+    EntityListener,
+    Tracked,
+    marking_text,
+)
 from dynfx.terrain.world import World
 from dynfx.viewer.entity_models import ModelMapping
 from dynfx.viewer.eye import EyeState, MouseEye
@@ -111,7 +121,8 @@ def box_arrays(parts: Sequence[Part]) -> tuple[npt.NDArray[np.float32], npt.NDAr
 
 
 def shape_node(name: str) -> Any:
-    """A GeomNode of one of :data:`SHAPE_PARTS` (one Geom: drawn in one call per entity)."""
+    """A GeomNode of one of :data:`SHAPE_PARTS` (one Geom: :class:`InstancedShape` draws it once
+    per entity of the shape, in one call)."""
     from panda3d.core import Geom, GeomNode, GeomTriangles, GeomVertexData
 
     from dynfx.viewer.terrain_node import _vertex_format  # position, normal, float RGBA
@@ -220,36 +231,271 @@ class CaptureFeed:
         return self.start + t
 
 
-class EntityNode:
-    """One entity on screen: a root at its pose holding its shape and its label."""
+# ----- poses, batched ---------------------------------------------------------------------
+#: an entity row of :class:`EntityRows`: reported location, orientation, velocity, acceleration
+#: and angular velocity, the smoothing's offset and turn (each 3), then when it was heard, its
+#: algorithm, its shape's number in :data:`SHAPE_NAMES` and its damage's in ``DAMAGE``
+LOC, ORI, VEL, ACC, ANG, OFFSET, TURN = (slice(3 * k, 3 * k + 3) for k in range(7))
+HEARD, ALGORITHM, SHAPE, DAMAGE_COL = 21, 22, 23, 24
+ROW = 25
+SHAPE_NAMES = tuple(SHAPE_PARTS)
+ROTATING = (3, 4, 7, 8)  # the algorithms whose orientation turns with the angular velocity
+F64 = npt.NDArray[np.float64]
 
-    def __init__(self, parent: Any, shape: Any, label: Any, height: float) -> None:
-        self.root = parent.attachNewNode("entity")
-        shape.instanceTo(self.root)
-        self.label = self._attach(label, (0.0, 0.0, height + 1.5))
-        self.damage = "none"
 
-    def _attach(self, label: Any, pos: Any) -> Any:
-        """The label under the root, facing the eye, drawn over everything (always readable)."""
+def batch_dead_reckoning(rows: F64, dt: F64) -> tuple[F64, F64]:
+    """(ECEF locations, psi, theta, phi) ``(n, 3)`` of :class:`EntityRows` rows ``(n, ROW)``
+    ``dt`` ``(n,)`` seconds after their reports: the closed forms of :mod:`dynfx.dis.deadreckon`
+    vectorised over the entities (as :func:`~dynfx.terrain.entities.dead_reckoned_pose` does one
+    at a time): an algorithm outside 2-9, ``dt <= 0`` or a non-finite result stays put."""
+    alg = rows[:, ALGORITHM]
+    p0, o0, v, a, w = rows[:, LOC], rows[:, ORI], rows[:, VEL], rows[:, ACC], rows[:, ANG]
+    t = np.where((alg >= 2) & (alg <= 9) & (dt > 0), dt, 0.0)[:, None]
+    world_acc = ((alg == 4) | (alg == 5))[:, None]
+    loc = p0 + v * t + np.where(world_acc, 0.5 * a * t * t, 0.0)
+    ori = o0.copy()
+    body = np.flatnonzero(alg >= 6)
+    if body.size:
+        tb = t[body]
+        r0 = euler_to_matrix(o0[body])
+        _, r1, r2 = rotation_matrices(w[body] * tb, 1.0)  # R1(w, t) = t R1(w t, 1); R2: t^2
+        vb = np.einsum("nij,nj->ni", r1 * tb[:, :, None], np.einsum("nij,nj->ni", r0, v[body]))
+        ab = np.einsum("nij,nj->ni", r2 * (tb * tb)[:, :, None], a[body])
+        vb += np.where((alg[body] >= 8)[:, None], ab, 0.0)
+        loc[body] = p0[body] + np.einsum("nji,nj->ni", r0, vb)
+    turning = np.flatnonzero(np.isin(alg, ROTATING))
+    if turning.size:
+        dr = rotation_matrices(w[turning] * t[turning], 1.0)[0]  # DR depends on w t only
+        ori[turning] = matrix_to_euler(dr @ euler_to_matrix(o0[turning]))
+    bad = ~(np.isfinite(loc).all(axis=1) & np.isfinite(ori).all(axis=1))
+    loc[bad], ori[bad] = p0[bad], o0[bad]
+    return loc, ori
+
+
+def batch_shown_poses(rows: F64, now: float) -> tuple[F64, F64]:
+    """(ECEF locations, psi, theta, phi) ``(n, 3)`` of :class:`EntityRows` rows as the view
+    shows them at ``now``: dead-reckoned, plus what is left of each update's correction (the
+    smoothstep of :func:`~dynfx.terrain.entities.shown_pose`, over ``BLEND_S``)."""
+    dt = now - rows[:, HEARD]
+    loc, ori = batch_dead_reckoning(rows, dt)
+    s = np.clip(dt / BLEND_S, 0.0, 1.0)
+    k = (1.0 - s * s * (3.0 - 2.0 * s))[:, None]
+    return loc + k * rows[:, OFFSET], ori + k * rows[:, TURN]
+
+
+def entity_row(t: Tracked, shape: int) -> list[float]:
+    """One :class:`EntityRows` row of a table entry whose shape is number ``shape``."""
+    pdu, dr = t.pdu, t.pdu.dead_reckoning
+    return [
+        *pdu.location,
+        *pdu.orientation,
+        *pdu.linear_velocity,
+        *dr.linear_acceleration,
+        *dr.angular_velocity,
+        *t.offset,
+        *t.turn,
+        t.received,
+        int(dr.algorithm),
+        shape,
+        (pdu.appearance >> 3) & 3,
+    ]
+
+
+class EntityRows:
+    """The table's entries as numpy rows, for one batched pose computation a frame. Each entity
+    keeps its row while it is in the table; a row is written again only when its entry changes
+    (a new Entity State), so a frame copies only the updates heard since the last one."""
+
+    def __init__(self, models: ModelMapping, capacity: int = 256) -> None:
+        self.models = models
+        self.rows = np.zeros((capacity, ROW))
+        self.live = np.zeros(capacity, bool)
+        self.slots: dict[EntityId, int] = {}
+        self.held: list[Tracked | None] = [None] * capacity
+        self.ids: list[EntityId | None] = [None] * capacity
+        self.free = list(range(capacity - 1, -1, -1))
+
+    def sync(self, entities: Mapping[EntityId, Tracked]) -> npt.NDArray[np.intp]:
+        """Follow ``entities`` (the table's): drop the rows of those gone, write the new and
+        changed entries; returns the live rows' numbers."""
+        for eid in [e for e in self.slots if e not in entities]:
+            gone = self.slots.pop(eid)
+            self.live[gone], self.held[gone], self.ids[gone] = False, None, None
+            self.free.append(gone)
+        changed: list[int] = []
+        values: list[list[float]] = []
+        for eid, t in entities.items():
+            slot = self.slots.get(eid)
+            if slot is None:
+                slot = self._new_slot(eid)
+            elif self.held[slot] is t:
+                continue
+            shape = SHAPE_NAMES.index(self.models.model_for(t.pdu.entity_type))
+            self.held[slot] = t
+            changed.append(slot)
+            values.append(entity_row(t, shape))
+        if changed:
+            self.rows[changed] = values
+        return np.flatnonzero(self.live)
+
+    def _new_slot(self, eid: EntityId) -> int:
+        if not self.free:
+            self._grow()
+        slot = self.free.pop()
+        self.slots[eid], self.ids[slot], self.live[slot] = slot, eid, True
+        return slot
+
+    def _grow(self) -> None:
+        n = len(self.rows)
+        self.rows = np.concatenate([self.rows, np.zeros((n, ROW))])
+        self.live = np.concatenate([self.live, np.zeros(n, bool)])
+        self.held += [None] * n
+        self.ids += [None] * n
+        self.free = list(range(2 * n - 1, n - 1, -1))
+
+
+# ----- drawing, instanced -----------------------------------------------------------------
+#: the lights the entities' shader adds up besides the ambient (the rig has three)
+MAX_LIGHTS = 4
+TEXELS = 4  # per instance: the three scaled axes with the position's x, y, z; the colour scale
+
+_ENTITY_VERT = """
+#version 330
+uniform mat4 p3d_ModelViewProjectionMatrix;
+uniform mat4 p3d_ModelViewMatrix;
+uniform mat3 p3d_NormalMatrix;
+uniform samplerBuffer entity_poses;  // per instance: x, y, z axes (xyz) and position (w); shade
+uniform struct p3d_LightSourceParameters {
+    vec4 color;
+    vec4 position;
+} p3d_LightSource[%(lights)d];
+uniform struct p3d_LightModelParameters {
+    vec4 ambient;
+} p3d_LightModel;
+in vec4 p3d_Vertex;
+in vec3 p3d_Normal;
+in vec4 p3d_Color;
+out vec4 v_colour;
+void main() {
+    int i = %(texels)d * gl_InstanceID;
+    vec4 x = texelFetch(entity_poses, i), y = texelFetch(entity_poses, i + 1);
+    vec4 z = texelFetch(entity_poses, i + 2), shade = texelFetch(entity_poses, i + 3);
+    mat3 axes = mat3(x.xyz, y.xyz, z.xyz);
+    vec4 p = vec4(axes * p3d_Vertex.xyz + vec3(x.w, y.w, z.w), 1.0);
+    gl_Position = p3d_ModelViewProjectionMatrix * p;
+    vec3 n = normalize(p3d_NormalMatrix * (axes * p3d_Normal));
+    vec3 lit = p3d_LightModel.ambient.rgb;
+    for (int k = 0; k < %(lights)d; ++k) {
+        vec4 l = p3d_LightSource[k].position;
+        vec3 view = (p3d_ModelViewMatrix * p).xyz;
+        lit += p3d_LightSource[k].color.rgb
+            * max(dot(n, normalize(l.w == 0.0 ? l.xyz : l.xyz - view * l.w)), 0.0);
+    }
+    v_colour = vec4(clamp(p3d_Color.rgb * shade.rgb * lit, 0.0, 1.0), p3d_Color.a * shade.a);
+}
+"""
+
+_ENTITY_FRAG = """
+#version 330
+in vec4 v_colour;
+out vec4 frag;
+void main() {
+    frag = v_colour;
+}
+"""
+
+
+def entity_shader() -> Any:
+    """The Shader that places each instance of a shape at its entity's pose (from the
+    ``entity_poses`` buffer texture) and lights it per vertex, as the fixed-function pipeline
+    lit the shapes: the vertex colour times the entity's shade times the ambient light plus each
+    light's colour times the cosine of its direction."""
+    from panda3d.core import Shader
+
+    values = {"lights": MAX_LIGHTS, "texels": TEXELS}
+    return Shader.make(Shader.SL_GLSL, _ENTITY_VERT % values, _ENTITY_FRAG)
+
+
+class InstancedShape:
+    """Every entity of one shape, in one instanced draw: ``place(mats, shades)`` writes their
+    transforms and colour scales into the buffer texture the shader reads by instance."""
+
+    def __init__(self, parent: Any, name: str, shader: Any, capacity: int = 64) -> None:
+        from panda3d.core import OmniBoundingVolume
+
+        self.path = parent.attachNewNode(shape_node(name))
+        self.path.setShader(shader)
+        self.path.node().setBounds(OmniBoundingVolume())  # placed by the shader: never culled
+        self.path.node().setFinal(True)
+        self.path.setInstanceCount(0)
+        self.count = 0
+        self._make_buffer(capacity)
+
+    def _make_buffer(self, capacity: int) -> None:
+        from panda3d.core import GeomEnums, Texture
+
+        self.capacity = capacity
+        self.buffer = Texture("entity-poses")
+        self.buffer.setupBufferTexture(
+            TEXELS * capacity, Texture.T_float, Texture.F_rgba32, GeomEnums.UH_dynamic
+        )
+        self.path.setShaderInput("entity_poses", self.buffer)
+
+    def place(self, mats: F64, shades: npt.NDArray[np.float32]) -> None:
+        """Draw ``len(mats)`` instances: Panda3D transforms ``(n, 4, 4)`` (row vectors) and
+        colour scales ``(n, 4)``."""
+        n = len(mats)
+        if n > self.capacity:
+            self._make_buffer(max(n, 2 * self.capacity))
+        if n:
+            ram = memoryview(self.buffer.modifyRamImage())
+            texels = np.frombuffer(ram, np.float32)[: 4 * TEXELS * n].reshape(n, TEXELS, 4)
+            texels[:, :3, :3] = mats[:, :3, :3]  # the model's x, y, z axes in the scene
+            texels[:, :3, 3] = mats[:, 3, :3]
+            texels[:, 3] = shades
+        self.path.setInstanceCount(n)
+        self.count = n
+
+
+# ----- labels, for the nearest --------------------------------------------------------------
+LABELLED = 40  # labels drawn: those of the entities nearest the eye
+
+
+class Labels:
+    """The markings of the :data:`LABELLED` entities nearest the eye, each facing the eye and
+    drawn over everything; a label is made when its entity comes near (or its damage changes)
+    and dropped when it goes out of the nearest."""
+
+    def __init__(self, parent: Any, make: Any) -> None:
+        self.root = parent.attachNewNode("labels")
+        self.root.setLightOff(1)
+        self.make = make  # (marking, damage) -> the label's geometry
+        self.shown: dict[EntityId, tuple[str, Any]] = {}
+
+    def show(self, wanted: dict[EntityId, tuple[str, str, Any, float]]) -> None:
+        """Label exactly ``wanted``: entity ID -> (marking, damage, position, scale)."""
+        for eid in [e for e in self.shown if e not in wanted]:
+            self.shown.pop(eid)[1].removeNode()
+        for eid, (text, damage, pos, scale) in wanted.items():
+            key = f"{text}|{damage}"
+            held = self.shown.get(eid)
+            if held is None or held[0] != key:
+                if held is not None:
+                    held[1].removeNode()
+                held = self.shown[eid] = (key, self._attach(self.make(text, damage)))
+            held[1].setPos(*pos)
+            held[1].setScale(scale)
+
+    def _attach(self, label: Any) -> Any:
         np_ = self.root.attachNewNode(label)
-        np_.setPos(pos)
         np_.setBillboardPointEye()
-        np_.setLightOff(1)
         np_.setBin("fixed", 0)
         np_.setDepthTest(False)
         np_.setDepthWrite(False)
         return np_
 
-    def set_damage(self, damage: str, label: Any) -> None:
-        """Darken a destroyed entity; a new label says how damaged it is."""
-        self.damage = damage
-        if damage == "destroyed":
-            self.root.setColorScale(*DESTROYED_SHADE)
-        else:
-            self.root.clearColorScale()
-        pos = self.label.getPos()
-        self.label.removeNode()
-        self.label = self._attach(label, pos)
+    def clear(self) -> None:
+        self.show({})
 
 
 class StealthTool(Tool):
@@ -275,7 +521,10 @@ class StealthTool(Tool):
         self.world = world
         self.models = models
         self.ground = view_ground(None, world)
-        self.nodes: dict[EntityId, EntityNode] = {}
+        self.rows = EntityRows(models)
+        self.ids: list[EntityId] = []  # the entities drawn this frame, in the order of:
+        self.matrices: F64 = np.empty((0, 4, 4))  # their Panda3D transforms
+        self.damage: npt.NDArray[np.intp] = np.empty(0, np.intp)  # their damage (DAMAGE's)
         self.labels = True
         self.framed = False
         self.now = 0.0
@@ -311,10 +560,12 @@ class StealthTool(Tool):
         lighting = Lighting(sun_hpr=SUN_HPR)
         self.entities_np = app.render.attachNewNode("entities")
         LightRig(app.render, lighting, name="entities").light(self.entities_np)
-        self.shapes = {name: app.render.attachNewNode(shape_node(name)) for name in SHAPE_PARTS}
-        self.heights = {n: max(c[2] + s[2] / 2 for c, s, _ in p) for n, p in SHAPE_PARTS.items()}
-        for shape in self.shapes.values():
-            shape.detachNode()
+        shader = entity_shader()
+        self.shapes = [InstancedShape(self.entities_np, name, shader) for name in SHAPE_NAMES]
+        self.heights = np.array(
+            [max(c[2] + s[2] / 2 for c, s, _ in SHAPE_PARTS[n]) for n in SHAPE_NAMES]
+        )
+        self.label_layer = Labels(app.render, self._label)
         self.sky = SkyNode(app.base, lighting.sun_direction())
         self.eye.apply(app.camera)
 
@@ -354,65 +605,81 @@ class StealthTool(Tool):
         self.eye.step(dt, self.app.mouse_xy())
 
     def sync(self) -> None:
-        entities = self.table.entities
-        for eid in [e for e in self.nodes if e not in entities]:
-            self.nodes.pop(eid).root.removeNode()
-        if not entities:
-            self.eye.apply(self.app.camera)
+        live = self.rows.sync(self.table.entities)
+        if not live.size:
+            self._clear()
             return
-        local = self._sync_poses()
+        local = self._sync_poses(live)
         if not self.framed:
             self.eye.start = self.eye.state = framing(local, min(self.app.base.camLens.getFov()))
             self.framed = True
         self.eye.apply(self.app.camera)
 
-    def _sync_poses(self) -> npt.NDArray[np.float64]:
-        """Every entity's node at its shown pose; returns the local positions ``(n, 3)``."""
-        from panda3d.core import LMatrix4f
+    def _clear(self) -> None:
+        """No entity: no instance drawn, no label (once, when the last goes)."""
+        if self.ids:
+            for instanced in self.shapes:
+                instanced.place(np.empty((0, 4, 4)), np.empty((0, 4), np.float32))
+            self.label_layer.clear()
+            self.ids, self.matrices, self.damage = [], np.empty((0, 4, 4)), np.empty(0, np.intp)
+        self.eye.apply(self.app.camera)
 
-        now, frame = self.now, self.world.frame
-        ids = list(self.table.entities)
-        ecef = np.empty((len(ids), 3))
-        ori = np.empty((len(ids), 3))
-        for i, t in enumerate(self.table.entities.values()):
-            ecef[i], ori[i] = shown_pose(t, now)
-            self._node_for(ids[i], t.pdu)
+    def _sync_poses(self, live: npt.NDArray[np.intp]) -> F64:
+        """Every entity of the rows ``live`` drawn at its shown pose, in its shape's instanced
+        draw; the nearest labelled. Returns the local positions ``(n, 3)``."""
+        frame, rows = self.world.frame, self.rows.rows[live]
+        ecef, ori = batch_shown_poses(rows, self.now)
         local = frame.from_ecef(ecef)
-        eye = np.asarray(self.eye.state.pos)
-        scale = np.maximum(1.0, np.linalg.norm(local - eye, axis=1) / APPARENT_M)
+        dist = np.linalg.norm(local - np.asarray(self.eye.state.pos), axis=1)
+        scale = np.maximum(1.0, dist / APPARENT_M)
         mats = panda_matrices(local, ori, frame.rot, scale)
-        for eid, m in zip(ids, mats.reshape(len(ids), 16).tolist(), strict=True):
-            node = self.nodes[eid]
-            node.root.setMat(LMatrix4f(*m))
-            if self.labels:
-                node.label.show()
-            else:
-                node.label.hide()
+        shape = rows[:, SHAPE].astype(np.intp)
+        damage = rows[:, DAMAGE_COL].astype(np.intp)
+        shades = np.ones((len(live), 4), np.float32)
+        shades[damage == DAMAGE.index("destroyed")] = DESTROYED_SHADE
+        order = np.argsort(dist)  # near first: the depth test drops what they hide unshaded
+        for k, instanced in enumerate(self.shapes):
+            chosen = order[shape[order] == k]
+            instanced.place(mats[chosen], shades[chosen])
+        self.ids = [eid for eid in map(self.rows.ids.__getitem__, live.tolist()) if eid]
+        self.matrices, self.damage = mats, damage
+        self._label_nearest(live, order[:LABELLED], scale, shape)
         return local
 
-    def _node_for(self, eid: EntityId, pdu: Any) -> EntityNode:
-        damage = DAMAGE[(pdu.appearance >> 3) & 3]
-        node = self.nodes.get(eid)
-        if node is None:
-            model = self.models.model_for(pdu.entity_type)
-            label = self._label(marking_text(pdu), damage)
-            node = EntityNode(self.entities_np, self.shapes[model], label, self.heights[model])
-            if damage != "none":
-                node.set_damage(damage, label)
-            self.nodes[eid] = node
-        elif node.damage != damage:
-            node.set_damage(damage, self._label(marking_text(pdu), damage))
-        return node
+    def _label_nearest(
+        self,
+        live: npt.NDArray[np.intp],
+        near: npt.NDArray[np.intp],
+        scale: F64,
+        shape: npt.NDArray[np.intp],
+    ) -> None:
+        """Labels over the entities ``near`` (the :data:`LABELLED` nearest the eye; none with
+        labels off)."""
+        if not self.labels:
+            self.label_layer.clear()
+            return
+        wanted: dict[EntityId, tuple[str, str, Any, float]] = {}
+        for i in near.tolist():
+            t = self.rows.held[live[i]]
+            assert t is not None
+            m = self.matrices[i]
+            pos = m[3, :3] + m[2, :3] * (self.heights[shape[i]] + 1.5)  # over its top
+            text, damage = marking_text(t.pdu), DAMAGE[self.damage[i]]
+            wanted[self.ids[i]] = (text, damage, tuple(pos.tolist()), float(scale[i]))
+        self.label_layer.show(wanted)
 
     # ----- text -----------------------------------------------------------------------------
     def hud_lines(self) -> list[str]:
         table = self.table
-        kinds: dict[str, int] = {}
-        for node in self.nodes.values():
-            kinds[node.damage] = kinds.get(node.damage, 0) + 1
-        damaged = ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()) if k != "none")
+        counts = np.bincount(self.damage, minlength=len(DAMAGE))
+        damaged = ", ".join(
+            f"{k} {v}" for k, v in zip(DAMAGE, counts.tolist(), strict=True) if v and k != "none"
+        )
+        labelled = len(self.label_layer.shown)
         return [
-            f"entities {len(table)}" + (f" ({damaged})" if damaged else ""),
+            f"entities {len(table)}"
+            + (f" ({damaged})" if damaged else "")
+            + f" | labelled {labelled} nearest (of {LABELLED} at most)",
             f"heard {self.listener.datagrams} datagrams | expired {table.expired} | "
             f"evicted {table.evicted} | unknown types {len(self.models.unknown)}",
             f"fps {self.app.stats.fps():.1f} | " + self.eye.line().replace("\u00b7", "|"),

@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dynfx.dis.deadreckon import euler_to_matrix, extrapolate, matrix_to_euler, rotation_matrices
+from dynfx.dis.deadreckon import (
+    euler_to_matrix,
+    extrapolate,
+    extrapolate_each,
+    matrix_to_euler,
+    rotation_matrices,
+)
 
 RNG = np.random.default_rng(7)
 
@@ -111,3 +117,25 @@ def test_an_enum_member_is_an_algorithm() -> None:
     for bad in (True, 2.0):
         with pytest.raises(ValueError):
             extrapolate(bad, *args, dt=1.0)  # type: ignore[arg-type]
+
+
+def test_each_entity_by_its_own_algorithm_and_time_as_one_at_a_time() -> None:
+    rng = np.random.default_rng(5)
+    n = 300
+    alg = rng.integers(0, 12, n)  # 0, 1 and 10-11 (remote garbage) stay put
+    p0 = rng.normal(0, 1e6, (n, 3))
+    o0 = rng.uniform(-1.5, 1.5, (n, 3))
+    v, a = rng.normal(0, 50, (n, 3)), rng.normal(0, 5, (n, 3))
+    w = rng.normal(0, 0.5, (n, 3)) * (rng.random((n, 1)) < 0.7)  # some not turning at all
+    dt = rng.uniform(-0.5, 6.0, n)  # a few before the report: they stay put too
+    loc, ori = extrapolate_each(alg, p0, o0, v, a, w, dt)
+    for i in range(n):
+        k, t = int(alg[i]), float(dt[i])
+        if not 2 <= k <= 9 or t <= 0:
+            assert np.array_equal(loc[i], p0[i])
+            assert np.allclose(ori[i], o0[i], rtol=0, atol=1e-12)  # through a matrix and back
+            continue
+        want_loc, want_ori = extrapolate(k, p0[i], o0[i], v[i], a[i], w[i], t)
+        assert np.allclose(loc[i], want_loc, rtol=0, atol=1e-6), (k, t)
+        turned = euler_to_matrix(ori[i]) @ euler_to_matrix(want_ori).T  # compare rotations
+        assert np.allclose(turned, np.eye(3), atol=1e-9), (k, t)

@@ -40,6 +40,8 @@ from dynfx.dis.errors import FieldError
 
 F64 = NDArray[np.float64]
 _SMALL = 1e-2  # below this |w| t the series are exact to double precision
+#: the algorithms whose orientation turns with the angular velocity
+ROTATING = (3, 4, 7, 8)
 
 
 def euler_to_matrix(orientation: Any) -> F64:
@@ -158,7 +160,7 @@ def extrapolate(
     t = float(dt)
     if algorithm in (0, 1):
         return p0.copy(), o0.copy()
-    rotates = algorithm in (3, 4, 7, 8)
+    rotates = algorithm in ROTATING
     shape = np.broadcast_shapes(p0.shape, o0.shape, v.shape, a.shape, w.shape)
     r0 = euler_to_matrix(np.broadcast_to(o0, shape)) if rotates or algorithm >= 6 else None
     dr = r1 = r2 = None
@@ -179,3 +181,45 @@ def extrapolate(
         return np.broadcast_to(p, shape).copy(), np.broadcast_to(o0, shape).copy()
     assert dr is not None and r0 is not None
     return np.broadcast_to(p, shape).copy(), matrix_to_euler(dr @ r0)
+
+
+def extrapolate_each(
+    algorithm: Any,
+    location: Any,
+    orientation: Any,
+    velocity: Any,
+    acceleration: Any,
+    angular_velocity: Any,
+    dt: Any,
+) -> tuple[F64, F64]:
+    """:func:`extrapolate` for ``n`` entities at once, each with its own algorithm ``(n,)`` and
+    its own ``dt`` ``(n,)`` (the other arguments ``(n, 3)``): the same closed forms, vectorised
+    over the entities. An algorithm outside 2-9 (from a remote host), ``dt <= 0`` or a
+    non-finite result leaves an entity where it was reported."""
+    alg = np.asarray(algorithm, dtype=np.float64)
+    p0 = np.asarray(location, dtype=np.float64)
+    o0 = np.asarray(orientation, dtype=np.float64)
+    v = np.asarray(velocity, dtype=np.float64)
+    a = np.asarray(acceleration, dtype=np.float64)
+    w = np.asarray(angular_velocity, dtype=np.float64)
+    dts = np.asarray(dt, dtype=np.float64)
+    t = np.where((alg >= 2) & (alg <= 9) & (dts > 0), dts, 0.0)[:, None]
+    world_acc = ((alg == 4) | (alg == 5))[:, None]
+    loc = p0 + v * t + np.where(world_acc, 0.5 * a * t * t, 0.0)
+    ori = o0.copy()
+    body = np.flatnonzero(alg >= 6)
+    if body.size:
+        tb = t[body]
+        r0 = euler_to_matrix(o0[body])
+        _, r1, r2 = rotation_matrices(w[body] * tb, 1.0)  # R1(w, t) = t R1(w t, 1); R2: t^2
+        vb = np.einsum("nij,nj->ni", r1 * tb[:, :, None], np.einsum("nij,nj->ni", r0, v[body]))
+        ab = np.einsum("nij,nj->ni", r2 * (tb * tb)[:, :, None], a[body])
+        vb += np.where((alg[body] >= 8)[:, None], ab, 0.0)
+        loc[body] = p0[body] + np.einsum("nji,nj->ni", r0, vb)
+    turning = np.flatnonzero(np.isin(alg, ROTATING))
+    if turning.size:
+        dr = rotation_matrices(w[turning] * t[turning], 1.0)[0]  # DR depends on w t only
+        ori[turning] = matrix_to_euler(dr @ euler_to_matrix(o0[turning]))
+    bad = ~(np.isfinite(loc).all(axis=1) & np.isfinite(ori).all(axis=1))
+    loc[bad], ori[bad] = p0[bad], o0[bad]
+    return loc, ori

@@ -30,7 +30,7 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from dynfx.dis.deadreckon import euler_to_matrix, matrix_to_euler, rotation_matrices
+from dynfx.dis.deadreckon import euler_to_matrix, extrapolate_each
 from dynfx.dis.pcap import Capture
 from dynfx.net.pump import Pump
 from dynfx.terrain.entities import (
@@ -239,37 +239,16 @@ LOC, ORI, VEL, ACC, ANG, OFFSET, TURN = (slice(3 * k, 3 * k + 3) for k in range(
 HEARD, ALGORITHM, SHAPE, DAMAGE_COL = 21, 22, 23, 24
 ROW = 25
 SHAPE_NAMES = tuple(SHAPE_PARTS)
-ROTATING = (3, 4, 7, 8)  # the algorithms whose orientation turns with the angular velocity
 F64 = npt.NDArray[np.float64]
 
 
 def batch_dead_reckoning(rows: F64, dt: F64) -> tuple[F64, F64]:
     """(ECEF locations, psi, theta, phi) ``(n, 3)`` of :class:`EntityRows` rows ``(n, ROW)``
-    ``dt`` ``(n,)`` seconds after their reports: the closed forms of :mod:`dynfx.dis.deadreckon`
-    vectorised over the entities (as :func:`~dynfx.terrain.entities.dead_reckoned_pose` does one
-    at a time): an algorithm outside 2-9, ``dt <= 0`` or a non-finite result stays put."""
-    alg = rows[:, ALGORITHM]
-    p0, o0, v, a, w = rows[:, LOC], rows[:, ORI], rows[:, VEL], rows[:, ACC], rows[:, ANG]
-    t = np.where((alg >= 2) & (alg <= 9) & (dt > 0), dt, 0.0)[:, None]
-    world_acc = ((alg == 4) | (alg == 5))[:, None]
-    loc = p0 + v * t + np.where(world_acc, 0.5 * a * t * t, 0.0)
-    ori = o0.copy()
-    body = np.flatnonzero(alg >= 6)
-    if body.size:
-        tb = t[body]
-        r0 = euler_to_matrix(o0[body])
-        _, r1, r2 = rotation_matrices(w[body] * tb, 1.0)  # R1(w, t) = t R1(w t, 1); R2: t^2
-        vb = np.einsum("nij,nj->ni", r1 * tb[:, :, None], np.einsum("nij,nj->ni", r0, v[body]))
-        ab = np.einsum("nij,nj->ni", r2 * (tb * tb)[:, :, None], a[body])
-        vb += np.where((alg[body] >= 8)[:, None], ab, 0.0)
-        loc[body] = p0[body] + np.einsum("nji,nj->ni", r0, vb)
-    turning = np.flatnonzero(np.isin(alg, ROTATING))
-    if turning.size:
-        dr = rotation_matrices(w[turning] * t[turning], 1.0)[0]  # DR depends on w t only
-        ori[turning] = matrix_to_euler(dr @ euler_to_matrix(o0[turning]))
-    bad = ~(np.isfinite(loc).all(axis=1) & np.isfinite(ori).all(axis=1))
-    loc[bad], ori[bad] = p0[bad], o0[bad]
-    return loc, ori
+    ``dt`` ``(n,)`` seconds after their reports (:func:`dynfx.dis.deadreckon.extrapolate_each`,
+    as :func:`~dynfx.terrain.entities.dead_reckoned_pose` does one at a time)."""
+    return extrapolate_each(
+        rows[:, ALGORITHM], rows[:, LOC], rows[:, ORI], rows[:, VEL], rows[:, ACC], rows[:, ANG], dt
+    )
 
 
 def batch_shown_poses(rows: F64, now: float) -> tuple[F64, F64]:

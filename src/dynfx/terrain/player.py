@@ -111,6 +111,8 @@ class PlayerConfig:
     fire_interval: float = 10.0
     auto_fire: bool = False
     max_missiles: int | None = None
+    #: send the launcher's Entity State heartbeat (a passive follower, a stealth view, does not)
+    announce: bool = True
     seed: int = 0
     speed: float = 300.0
     es_interval: float = 1.0
@@ -442,6 +444,9 @@ class Player(EngineBase):
             self._fire_at = max(now, f.launched + self.config.fire_interval)
 
     def _heartbeat(self, now: float) -> None:
+        if not self.config.announce:
+            self._heartbeat_at = math.inf
+            return
         es = launcher_state_pdu(self.launcher, self.address, self.frame)
         self.send(self.encode(es), "entity_state")
         self._heartbeat_at = now + HEARTBEAT_S
@@ -510,11 +515,14 @@ class Player(EngineBase):
             start += n
 
     def receive_datagram(self, data: bytes, addr: Addr, now: float) -> None:
-        handlers = self._handlers
         for header, pdu in self.decode(data, now):
-            handler = handlers.get(type(pdu))
-            if handler is not None:
-                handler(pdu, header, addr, now)
+            self.handle_pdu(header, pdu, addr, now)
+
+    def handle_pdu(self, header: Header, pdu: Any, addr: Addr, now: float) -> None:
+        """One decoded PDU from ``addr``; a class the player does not handle is ignored."""
+        handler = self._handlers.get(type(pdu))
+        if handler is not None:
+            handler(pdu, header, addr, now)
 
     def next_timer(self) -> float | None:
         if not self._started:

@@ -11,7 +11,6 @@ Each datagram is decoded once; its terrain PDUs go to the follower, its Entity S
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -32,12 +31,8 @@ NO_ADDRESS = (0, 0)
 
 
 class TerrainFollower(Player):
-    """A player that only reconciles: it never fires nor sends an Entity State heartbeat, and
-    leaves the exercise's entities to the view's table. Make it with :func:`passive`'s config."""
-
-    def _heartbeat(self, now: float) -> None:
-        """A view has no entity of its own to announce."""
-        self._heartbeat_at = math.inf
+    """A player that only reconciles: it never fires nor sends an Entity State heartbeat
+    (:func:`passive`'s config), and leaves the exercise's entities to the view's table."""
 
     def start_firing(self, now: float) -> None:
         """A view has no launcher: the firing key does nothing."""
@@ -47,12 +42,19 @@ class TerrainFollower(Player):
         Reply Object), decoded by the view; a PDU of another class is ignored."""
         if isinstance(pdu, TERRAIN_PDUS):
             self.stats.pdus_in[pdu.NAME] += 1
-            self._handlers[type(pdu)](pdu, header, addr, now)
+            self.handle_pdu(header, pdu, addr, now)
 
 
 def passive(config: PlayerConfig) -> PlayerConfig:
-    """``config`` for a :class:`TerrainFollower`: no simulation address, no firing."""
-    return replace(config, site=NO_ADDRESS[0], host=NO_ADDRESS[1], auto_fire=False, max_missiles=0)
+    """``config`` for a :class:`TerrainFollower`: no simulation address, no firing, no heartbeat."""
+    return replace(
+        config,
+        site=NO_ADDRESS[0],
+        host=NO_ADDRESS[1],
+        auto_fire=False,
+        max_missiles=0,
+        announce=False,
+    )
 
 
 class ViewEngine(EntityListener):

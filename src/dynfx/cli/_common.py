@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from dynfx.errors import UserError
-from dynfx.net.udp import MODES, TransportConfig, parse_addr
+from dynfx.net.udp import BROADCAST, GROUP, MODES, TransportConfig, parse_addr
 from dynfx.sansio import Addr
 
 if TYPE_CHECKING:  # the networked tools' start-up never pays for these
@@ -98,8 +98,8 @@ def add_transport_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--peer", action="append", default=[], metavar="ADDR:PORT", help="unicast peer (repeat)"
     )
-    g.add_argument("--broadcast", default="255.255.255.255", metavar="ADDR")
-    g.add_argument("--group", default="239.255.30.0", metavar="ADDR", help="multicast group")
+    g.add_argument("--broadcast", default=BROADCAST, metavar="ADDR")
+    g.add_argument("--group", default=GROUP, metavar="ADDR", help="multicast group")
     g.add_argument("--ttl", type=int, default=1, help="multicast TTL")
     g.add_argument("--port", type=int, default=3000, help="UDP port (DIS: 3000)")
     g.add_argument("--protocol-version", type=int, default=6, choices=(5, 6, 7))

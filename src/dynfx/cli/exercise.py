@@ -53,6 +53,7 @@ def _host_address(text: str) -> tuple[str, str]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from dynfx.cli._common import add_world_arguments
+    from dynfx.net.udp import BROADCAST, GROUP
     from dynfx.viewer.shell import add_viewer_arguments
 
     parser.add_argument(
@@ -146,9 +147,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "the others follow --address-base",
     )
     parser.add_argument(
-        "--broadcast", default="255.255.255.255", metavar="ADDR", help="the LAN's broadcast address"
+        "--broadcast", default=BROADCAST, metavar="ADDR", help="the LAN's broadcast address"
     )
-    parser.add_argument("--group", default="239.1.2.3", metavar="ADDR", help="multicast group")
+    parser.add_argument("--group", default=GROUP, metavar="ADDR", help="multicast group")
     parser.add_argument(
         "--plan-only",
         action="store_true",

@@ -15,7 +15,7 @@ from typing import Any
 
 from dynfx.errors import UserError
 from dynfx.exercise.targets import Target
-from dynfx.net.udp import TransportConfig
+from dynfx.net.udp import GROUP, TransportConfig
 from dynfx.sansio import Addr
 from dynfx.terrain.frame import ORIGIN
 from dynfx.terrain.world import World
@@ -40,7 +40,7 @@ class ExercisePlan:
     address_base: str = "127.0.0.10"  # terrain manager; players, the view and the tap follow
     port: int = 3000
     broadcast_address: str = "127.255.255.255"
-    multicast_group: str = "239.1.2.3"
+    multicast_group: str = GROUP
     late_join_s: float | None = None  # when the last player joins (default 40 % of the duration)
     fire_interval_s: float = 3.0
     loss: float = 0.0

@@ -44,13 +44,18 @@ def parse_addr(text: str, flag: str, default_port: int = 3000) -> Addr:
     return (host, p)
 
 
+#: the default broadcast address and multicast group of every tool (``--broadcast``, ``--group``)
+BROADCAST = "255.255.255.255"
+GROUP = "239.255.30.0"
+
+
 @dataclass(frozen=True)
 class TransportConfig:
     mode: str = "unicast"
     bind: Addr = ("0.0.0.0", 3000)
     peers: tuple[Addr, ...] = ()
-    broadcast: str = "255.255.255.255"
-    group: str = "239.255.30.0"
+    broadcast: str = BROADCAST
+    group: str = GROUP
     ttl: int = 1
     rcvbuf: int = RCVBUF
     tap: Addr | None = None  # a logger that also gets every datagram sent to one peer (a reply)
